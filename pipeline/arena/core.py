@@ -1,0 +1,170 @@
+"""The batched simulator: K copies of one layout in ONE PyBullet client.
+
+Each copy has its own robot. A tick turns every robot by its action's angle, proposes a
+step forward, and asks PyBullet's collision detection (one ``performCollisionDetection``
+and one ``getContactPoints`` for all K robots) which proposals would overlap an obstacle;
+those robots keep their position (they still turn). All 9K sensor rays are then cast in
+one ``rayTestBatch`` call. Poses and observations are numpy arrays in the copy's own
+coordinates (every copy sees the same layout, shifted far apart in the world).
+
+Collision groups (see ARENA-NOTES): obstacles are in group 1 and collide with mask 2,
+robots are in group 2 and collide with mask 1, so robots never meet each other and
+sensor rays (mask 1) start at the robot centre without hitting the robot itself.
+"""
+
+import time
+
+import numpy as np
+import pybullet as p
+from pybullet_utils.bullet_client import BulletClient
+
+from pipeline.arena.layout import Layout
+from pipeline.arena.robot import RobotSpec, light_sensor, propose_moves
+
+OBSTACLE_GROUP, ROBOT_GROUP = 1, 2
+OBSTACLE_HEIGHT = 0.4
+_IDENTITY = (0.0, 0.0, 0.0, 1.0)
+
+
+class BatchedArena:
+    """K arena copies and their robots in one ``BulletClient(p.DIRECT)``.
+
+    Attributes:
+        pose: (K, 3) float64 ``(x, y, yaw)`` per copy, in layout coordinates.
+        pybullet_s: seconds spent inside PyBullet calls since construction (for benchmarks).
+    """
+
+    def __init__(self, layout: Layout, robot: RobotSpec, copies: int, num_threads: int = 0):
+        if copies < 1:
+            raise ValueError(f"arena.copies must be >= 1, got {copies}")
+        self.layout, self.robot, self.copies = layout, robot, copies
+        self.num_threads = num_threads
+        self.client = BulletClient(connection_mode=p.DIRECT)
+        self.offsets = self._offsets(copies)
+        self.z = robot.radius
+        self._build()
+        self.pose = np.zeros((copies, 3))
+        self.pose[:, :2] = [(layout.start.x[0] + layout.start.x[1]) / 2,
+                            (layout.start.y[0] + layout.start.y[1]) / 2]
+        self._sensor_angles = np.asarray(robot.sensor_angles)
+        self.pybullet_s = 0.0
+
+    def _offsets(self, copies: int) -> np.ndarray:
+        xmin, ymin, xmax, ymax = self.layout.boundary
+        reach = self.robot.radius + self.robot.sensor_range
+        spacing = max(xmax - xmin, ymax - ymin) + 2 * reach + 1.0
+        cols = int(np.ceil(np.sqrt(copies)))
+        k = np.arange(copies)
+        return np.stack([(k % cols) * spacing, (k // cols) * spacing], axis=-1).astype(float)
+
+    def _build(self) -> None:
+        c = self.client
+        c.setGravity(0, 0, 0)
+        shapes = []  # (collision shape, xy, yaw) in layout coordinates
+        for cyl in self.layout.cylinders:
+            shape = c.createCollisionShape(p.GEOM_CYLINDER, radius=cyl.radius,
+                                           height=OBSTACLE_HEIGHT)
+            shapes.append((shape, cyl.centre, 0.0))
+        for wall in self.layout.walls:
+            half = [wall.length / 2, wall.thickness / 2, OBSTACLE_HEIGHT / 2]
+            shapes.append((c.createCollisionShape(p.GEOM_BOX, halfExtents=half),
+                           wall.centre, wall.yaw))
+        for off in self.offsets:
+            for shape, xy, yaw in shapes:
+                body = c.createMultiBody(
+                    baseMass=0, baseCollisionShapeIndex=shape,
+                    basePosition=[xy[0] + off[0], xy[1] + off[1], OBSTACLE_HEIGHT / 2],
+                    baseOrientation=c.getQuaternionFromEuler([0, 0, yaw]),
+                    useMaximalCoordinates=True)
+                c.setCollisionFilterGroupMask(body, -1, OBSTACLE_GROUP, ROBOT_GROUP)
+        sphere = c.createCollisionShape(p.GEOM_SPHERE, radius=self.robot.radius)
+        self.bodies = np.array([
+            c.createMultiBody(baseMass=1.0, baseCollisionShapeIndex=sphere,
+                              basePosition=[off[0], off[1], self.z], useMaximalCoordinates=True)
+            for off in self.offsets])
+        for body in self.bodies:
+            c.setCollisionFilterGroupMask(int(body), -1, ROBOT_GROUP, OBSTACLE_GROUP)
+        self._copy_of_body = {int(b): k for k, b in enumerate(self.bodies)}
+        for _ in range(30):  # settle the broadphase so that ray tests run at full speed
+            c.performCollisionDetection()
+
+    def _move_bodies(self, idx: np.ndarray, xy: np.ndarray) -> None:
+        reset = self.client.resetBasePositionAndOrientation
+        world = xy + self.offsets[idx]
+        for body, (x, y) in zip(self.bodies[idx].tolist(), world.tolist(), strict=True):
+            reset(body, (x, y, self.z), _IDENTITY)
+
+    def _overlapping(self, idx: np.ndarray) -> np.ndarray:
+        """Bool mask over ``idx``: which robots now overlap an obstacle (PyBullet contacts)."""
+        c = self.client
+        c.performCollisionDetection()
+        hit = np.zeros(self.copies, dtype=bool)
+        for contact in c.getContactPoints():
+            if contact[8] < 0.0:  # contactDistance < 0: penetration
+                for body in (contact[1], contact[2]):
+                    k = self._copy_of_body.get(body)
+                    if k is not None:
+                        hit[k] = True
+        return hit[idx]
+
+    def overlapping(self, idx: np.ndarray, pose: np.ndarray) -> np.ndarray:
+        """Which of the candidate poses (n, 3) for copies ``idx`` would overlap an obstacle.
+
+        Leaves the robots where they were.
+        """
+        idx = np.asarray(idx)
+        self._move_bodies(idx, pose[:, :2])
+        bad = self._overlapping(idx)
+        self._move_bodies(idx, self.pose[idx, :2])
+        return bad
+
+    def place(self, idx: np.ndarray, pose: np.ndarray) -> None:
+        """Put the robots of copies ``idx`` at ``pose`` (n, 3), unchecked."""
+        idx = np.asarray(idx)
+        self.pose[idx] = pose
+        self._move_bodies(idx, pose[:, :2])
+
+    def step(self, actions: np.ndarray) -> np.ndarray:
+        """Apply one action per copy; returns the bool mask of robots whose move was blocked."""
+        t0 = time.perf_counter()
+        everyone = np.arange(self.copies)
+        proposed = propose_moves(self.pose, np.asarray(actions), self.robot)
+        self._move_bodies(everyone, proposed[:, :2])
+        blocked = self._overlapping(everyone)
+        if blocked.any():
+            proposed[blocked, :2] = self.pose[blocked, :2]
+            self._move_bodies(everyone[blocked], proposed[blocked, :2])
+        self.pose = proposed
+        self.pybullet_s += time.perf_counter() - t0
+        return blocked
+
+    def proximity(self) -> np.ndarray:
+        """(K, n_sensors) distances from the robot surface to the first obstacle per ray."""
+        r, reach = self.robot.radius, self.robot.radius + self.robot.sensor_range
+        angles = self.pose[:, 2:3] + self._sensor_angles  # (K, n)
+        centre = self.pose[:, :2] + self.offsets
+        origin = np.repeat(np.column_stack([centre, np.full(self.copies, self.z)]),
+                           len(self._sensor_angles), axis=0)
+        target = origin.copy()
+        target[:, 0] += reach * np.cos(angles).ravel()
+        target[:, 1] += reach * np.sin(angles).ravel()
+        t0 = time.perf_counter()
+        hits = self.client.rayTestBatch(origin, target, numThreads=self.num_threads,
+                                        collisionFilterMask=OBSTACLE_GROUP)
+        self.pybullet_s += time.perf_counter() - t0
+        fraction = np.fromiter((h[2] for h in hits), dtype=np.float64, count=len(hits))
+        missed = np.fromiter((h[0] < 0 for h in hits), dtype=bool, count=len(hits))
+        dist = np.where(missed, self.robot.sensor_range, np.maximum(fraction * reach - r, 0.0))
+        return dist.reshape(self.copies, -1)
+
+    def observe(self) -> tuple[np.ndarray, np.ndarray]:
+        """Observations (K, 2 + n_sensors) float32 and whether each robot is inside the boundary."""
+        dist, angle = light_sensor(self.pose, self.layout.light)
+        obs = np.column_stack([dist, angle, self.proximity()]).astype(np.float32)
+        return obs, self.layout.inside(self.pose[:, :2])
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client (idempotent)."""
+        if self.client is not None:
+            self.client.disconnect()
+            self.client = None

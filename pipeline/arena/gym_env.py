@@ -1,0 +1,102 @@
+"""Gymnasium face of the arenas: ``gym.make("urf/Corridor-v0")`` and friends."""
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from pipeline.arena.episodes import make_arena_batch
+from pipeline.arena.layout import Layout
+
+
+class ArenaEnv(gym.Env):
+    """A round robot that must reach the light, under the universal reward function.
+
+    ## Action space
+    ``Discrete(3)``: 0 = forward, 1 = forward-left, 2 = forward-right. Every action turns
+    by its angle (0, +0.4, -0.4 rad by default) and then moves 5 cm forward; a move that
+    would overlap an obstacle or wall is refused (the robot turns in place).
+
+    ## Observation space
+    ``Box(float32, (11,))``: ``[light_dist, light_angle, prox_0 ... prox_8]``. ``light_dist``
+    is the distance (m) from the robot centre to the light; ``light_angle`` in (-pi, pi] the
+    light's bearing relative to the heading, positive to the left (ccw); ``prox_i`` the
+    distance (m) from the robot's surface to the first obstacle along sensor ray ``i`` at
+    angle ``sensor_angles[i]``, ``sensor_range`` when nothing is hit within range.
+
+    ## Rewards (eq. 1 of the paper, nothing else)
+    +100 when ``light_dist <= k_min``; -1 when ``light_dist >= k_max`` or when the robot
+    leaves the arena boundary; 0 otherwise.
+
+    ## Episode end
+    Terminated at the light or outside the boundary; truncated after ``max_steps`` ticks.
+
+    ## Reset
+    ``reset(seed=..., options={"pose": (x, y, yaw)})`` places the robot exactly there
+    (a pose overlapping an obstacle or outside the boundary is refused); without a pose a
+    start is drawn uniformly from the layout's start region with ``self.np_random``.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, arena: str = "open", **overrides: Any):
+        self._batch = make_arena_batch(arena, copies=1, **overrides)
+        robot, layout = self._batch.robot, self._batch.layout
+        diag = float(np.hypot(layout.boundary[2] - layout.boundary[0],
+                              layout.boundary[3] - layout.boundary[1]))
+        n = robot.n_sensors
+        low = np.array([0.0, -np.pi] + [0.0] * n, dtype=np.float32)
+        high = np.array([diag + 1.0, np.pi] + [robot.sensor_range] * n, dtype=np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = spaces.Discrete(robot.n_actions)
+
+    @property
+    def layout(self) -> Layout:
+        """The parsed arena layout."""
+        return self._batch.layout
+
+    @property
+    def sensor_angles(self) -> np.ndarray:
+        """Angles (radians, ccw positive, relative to the heading) of the proximity rays."""
+        return np.asarray(self._batch.robot.sensor_angles)
+
+    @property
+    def sensor_range(self) -> float:
+        """Range of the proximity sensors beyond the robot's surface (m)."""
+        return self._batch.robot.sensor_range
+
+    @property
+    def robot_radius(self) -> float:
+        """Radius of the round robot (m)."""
+        return self._batch.robot.radius
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """Current ``(x, y, yaw)``; yaw 0 faces +x."""
+        x, y, yaw = self._batch.pose[0]
+        return float(x), float(y), float(yaw)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode at ``options["pose"]`` or at a random start."""
+        super().reset(seed=seed)
+        if options and options.get("pose") is not None:
+            pose = np.asarray(options["pose"], dtype=np.float64).reshape(1, 3)
+            self._batch.check_poses(np.array([0]), pose)
+        else:
+            pose = self._batch.sample_starts(self.np_random, 1)
+        obs = self._batch.reset(np.array([0]), pose)
+        return obs[0].copy(), {}
+
+    def step(self, action: int):
+        """Move the robot by ``action``; returns ``(obs, reward, terminated, truncated, info)``."""
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be one of 0..{self.action_space.n - 1}, got {action!r}")
+        out = self._batch.step(np.array([int(action)]))
+        info = {"reached_light": bool(out.reached[0]), "blocked": bool(out.blocked[0])}
+        return (out.obs[0].copy(), float(out.reward[0]), bool(out.terminated[0]),
+                bool(out.truncated[0]), info)
+
+    def close(self) -> None:
+        """Release the PyBullet client."""
+        self._batch.close()

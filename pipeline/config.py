@@ -1,0 +1,34 @@
+"""Where the Hydra config tree lives, and loading one group file outside Hydra."""
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+#: The project's Hydra config tree (``conf/`` at the repository root).
+CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+
+
+def known_options(group: str) -> list[str]:
+    """Names of the YAML files in config group ``group`` (e.g. the known arenas)."""
+    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+
+
+def load_group(group: str, name: str) -> dict[str, Any]:
+    """Load ``conf/<group>/<name>.yaml`` as a plain dict.
+
+    Raises:
+        ValueError: if there is no such file; the message lists the known names.
+    """
+    path = CONF_DIR / group / f"{name}.yaml"
+    if not path.is_file():
+        if not CONF_DIR.is_dir():
+            raise ValueError(
+                f"config tree {CONF_DIR} not found: install the project in editable mode "
+                "from its repository (pip install -e .)"
+            )
+        raise ValueError(
+            f"unknown {group} {name!r}; known: {', '.join(known_options(group))}"
+        )
+    with path.open() as f:
+        return yaml.safe_load(f)
