@@ -5,7 +5,14 @@ See ``docs/mdp.md`` and ``python -m pipeline.mdp --help``.
 """
 
 from pipeline.mdp.estimate import estimate_mdp
-from pipeline.mdp.finite import FiniteMDP, disjoint_union, expected_reward, q_values
+from pipeline.mdp.finite import (
+    FiniteMDP,
+    disjoint_union,
+    expected_reward,
+    q_values,
+    to_dense,
+    to_sparse,
+)
 from pipeline.mdp.skill import RULES, agreement, greedy_agrees, skill_mdp
 
 __all__ = [
@@ -18,4 +25,6 @@ __all__ = [
     "greedy_agrees",
     "q_values",
     "skill_mdp",
+    "to_dense",
+    "to_sparse",
 ]

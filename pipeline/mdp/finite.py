@@ -163,6 +163,23 @@ def q_values(mdp: FiniteMDP, tol: float = 1e-10, max_sweeps: int = 100_000) -> n
     raise RuntimeError(f"value iteration did not reach tol={tol} in {max_sweeps} sweeps")
 
 
+def to_sparse(mdp: FiniteMDP) -> FiniteMDP:
+    """The same model in sparse ``(S*A, S)`` form."""
+    return FiniteMDP(
+        P=sp.csr_array(mdp.p_rows),
+        R=sp.csr_array(mdp.r_rows),
+        gamma=mdp.gamma,
+        terminal=mdp.terminal,
+    )
+
+
+def to_dense(mdp: FiniteMDP) -> FiniteMDP:
+    """The same model in dense ``[S, A, S]`` form."""
+    shape = (mdp.n_states, mdp.n_actions, mdp.n_states)
+    p, r = (x.toarray() if sp.issparse(x) else x for x in (mdp.p_rows, mdp.r_rows))
+    return FiniteMDP(P=p.reshape(shape), R=r.reshape(shape), gamma=mdp.gamma, terminal=mdp.terminal)
+
+
 def disjoint_union(mdps: Sequence[FiniteMDP]) -> FiniteMDP:
     """The MDP made of independent copies of ``mdps`` side by side (sparse form).
 
@@ -183,8 +200,8 @@ def disjoint_union(mdps: Sequence[FiniteMDP]) -> FiniteMDP:
     if len({(m.n_actions, m.gamma) for m in mdps}) != 1:
         raise ValueError("disjoint_union needs MDPs with equal n_actions and gamma")
     return FiniteMDP(
-        P=sp.block_diag([sp.csr_array(m.p_rows) for m in mdps], format="csr"),
-        R=sp.block_diag([sp.csr_array(m.r_rows) for m in mdps], format="csr"),
+        P=sp.block_diag([to_sparse(m).P for m in mdps], format="csr"),
+        R=sp.block_diag([to_sparse(m).R for m in mdps], format="csr"),
         gamma=mdps[0].gamma,
         terminal=np.concatenate([m.terminal for m in mdps]),
     )
@@ -222,5 +239,5 @@ def _check_probabilities(p_rows: Matrix, n_actions: int) -> None:
         s, a = divmod(int(bad[0]), n_actions)
         raise ValueError(
             f"rows of P must sum to 1 (within {ROW_SUM_TOL}); "
-            f"P[{s}, {a}, :] sums to {sums[bad[0]]!r} ({bad.size} bad rows)"
+            f"P[{s}, {a}, :] sums to {sums[bad[0]]:.12g} ({bad.size} bad rows)"
         )
