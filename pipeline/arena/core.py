@@ -7,9 +7,11 @@ those robots keep their position (they still turn). All 9K sensor rays are then 
 one ``rayTestBatch`` call. Poses and observations are numpy arrays in the copy's own
 coordinates (every copy sees the same layout, shifted far apart in the world).
 
-Collision groups (see ARENA-NOTES): obstacles are in group 1 and collide with mask 2,
-robots are in group 2 and collide with mask 1, so robots never meet each other and
-sensor rays (mask 1) start at the robot centre without hitting the robot itself.
+Collision groups (see ARENA-NOTES): obstacles are in group 1 with mask 3, robots in
+group 2 with mask 1, so robots meet obstacles but never each other. Bullet tests a ray
+(group 1, mask 1 here) against a body when ``body.group & ray.mask`` and
+``ray.group & body.mask`` are both non-zero: rays hit obstacles and pass through robots,
+so they can start at the robot centre.
 """
 
 import time
@@ -76,7 +78,7 @@ class BatchedArena:
                     basePosition=[xy[0] + off[0], xy[1] + off[1], OBSTACLE_HEIGHT / 2],
                     baseOrientation=c.getQuaternionFromEuler([0, 0, yaw]),
                     useMaximalCoordinates=True)
-                c.setCollisionFilterGroupMask(body, -1, OBSTACLE_GROUP, ROBOT_GROUP)
+                c.setCollisionFilterGroupMask(body, -1, OBSTACLE_GROUP, OBSTACLE_GROUP | ROBOT_GROUP)
         sphere = c.createCollisionShape(p.GEOM_SPHERE, radius=self.robot.radius)
         self.bodies = np.array([
             c.createMultiBody(baseMass=1.0, baseCollisionShapeIndex=sphere,
@@ -138,12 +140,17 @@ class BatchedArena:
         self.pybullet_s += time.perf_counter() - t0
         return blocked
 
-    def proximity(self) -> np.ndarray:
-        """(K, n_sensors) distances from the robot surface to the first obstacle per ray."""
+    def proximity(self, idx: np.ndarray | None = None) -> np.ndarray:
+        """(n, n_sensors) distances from the robot surface to the first obstacle per ray.
+
+        Args:
+            idx: the copies to sense (default: all K), all cast in one ``rayTestBatch``.
+        """
+        idx = np.arange(self.copies) if idx is None else np.asarray(idx)
         r, reach = self.robot.radius, self.robot.radius + self.robot.sensor_range
-        angles = self.pose[:, 2:3] + self._sensor_angles  # (K, n)
-        centre = self.pose[:, :2] + self.offsets
-        origin = np.repeat(np.column_stack([centre, np.full(self.copies, self.z)]),
+        angles = self.pose[idx, 2:3] + self._sensor_angles  # (n, n_sensors)
+        centre = self.pose[idx, :2] + self.offsets[idx]
+        origin = np.repeat(np.column_stack([centre, np.full(len(idx), self.z)]),
                            len(self._sensor_angles), axis=0)
         target = origin.copy()
         target[:, 0] += reach * np.cos(angles).ravel()
@@ -155,13 +162,15 @@ class BatchedArena:
         fraction = np.fromiter((h[2] for h in hits), dtype=np.float64, count=len(hits))
         missed = np.fromiter((h[0] < 0 for h in hits), dtype=bool, count=len(hits))
         dist = np.where(missed, self.robot.sensor_range, np.maximum(fraction * reach - r, 0.0))
-        return dist.reshape(self.copies, -1)
+        return dist.reshape(len(idx), -1)
 
-    def observe(self) -> tuple[np.ndarray, np.ndarray]:
-        """Observations (K, 2 + n_sensors) float32 and whether each robot is inside the boundary."""
-        dist, angle = light_sensor(self.pose, self.layout.light)
-        obs = np.column_stack([dist, angle, self.proximity()]).astype(np.float32)
-        return obs, self.layout.inside(self.pose[:, :2])
+    def observe(self, idx: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Observations (n, 2 + n_sensors) float32 of copies ``idx`` (default all) and
+        whether each robot is inside the boundary."""
+        pose = self.pose if idx is None else self.pose[idx]
+        dist, angle = light_sensor(pose, self.layout.light)
+        obs = np.column_stack([dist, angle, self.proximity(idx)]).astype(np.float32)
+        return obs, self.layout.inside(pose[:, :2])
 
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""

@@ -68,7 +68,7 @@ class ArenaBatch:
         """Start new episodes in copies ``idx`` at ``pose`` (n, 3); returns all K observations."""
         self.core.place(idx, pose)
         self.t[idx] = 0
-        self.obs = self.core.observe()[0]
+        self.obs[idx] = self.core.observe(idx)[0]
         return self.obs
 
     def step(self, actions: np.ndarray) -> Step:
@@ -78,7 +78,7 @@ class ArenaBatch:
         obs, inside = self.core.observe()
         reward, terminated, reached = episode_outcome(obs[:, 0], ~inside, self.rf)
         truncated = (self.t >= self.rf.max_steps) & ~terminated
-        self.obs = obs
+        self.obs = obs.copy()
         return Step(obs, reward, terminated, truncated, reached, blocked)
 
     def close(self) -> None:

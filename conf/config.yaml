@@ -1,0 +1,25 @@
+# urf-pipeline: one universal RF, one learner, many arenas.
+# python -m pipeline.stages.train arena=corridor agent=qlearning seed=0 out_dir=PATH
+defaults:
+  - arena: obstacles
+  - agent: qlearning
+  - robot: default
+  - rf: universal
+  - _self_
+
+seed: 0                      # drives training starts, exploration and Ray workers
+out_dir: artifacts/train/${arena.name}-${agent.name}-seed${seed}
+
+eval:
+  episodes: 200              # greedy evaluation from this many random starts
+  seed: 12345                # fixed: every run is judged on the same starts
+  trajectories: 20           # how many of them trajectories.png draws
+
+hydra:
+  run:
+    dir: ${out_dir}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

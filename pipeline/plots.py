@@ -1,0 +1,87 @@
+"""Figures in the style of the paper: the arena (Fig. 1) and greedy trajectories (Fig. 2)."""
+
+from collections.abc import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
+
+from pipeline.arena.layout import Layout, Wall  # noqa: E402
+
+
+def wall_corners(wall: Wall) -> np.ndarray:
+    """The 4 corners (4, 2) of a wall rectangle."""
+    c, s = np.cos(wall.yaw), np.sin(wall.yaw)
+    along, across = np.array([c, s]) * wall.length / 2, np.array([-s, c]) * wall.thickness / 2
+    centre = np.asarray(wall.centre)
+    return np.array([centre - along - across, centre + along - across,
+                     centre + along + across, centre - along + across])
+
+
+def draw_layout(ax: plt.Axes, layout: Layout, k_min: float) -> None:
+    """Boundary, start region, obstacles, walls and the light onto ``ax``."""
+    xmin, ymin, xmax, ymax = layout.boundary
+    ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, lw=1.5,
+                           ec="black"))
+    s = layout.start
+    ax.add_patch(Rectangle((s.x[0], s.y[0]), s.x[1] - s.x[0], s.y[1] - s.y[0], fill=True,
+                           fc="tab:green", alpha=0.12, ec="tab:green", ls="--",
+                           label="start region"))
+    for cyl in layout.cylinders:
+        ax.add_patch(Circle(cyl.centre, cyl.radius, fc="0.55", ec="black"))
+    for wall in layout.walls:
+        ax.add_patch(Polygon(wall_corners(wall), closed=True, fc="0.25", ec="black"))
+    ax.add_patch(Circle(layout.light, k_min, fc="gold", ec="darkorange", lw=1.5,
+                        label="light (K_min)"))
+    ax.set_xlim(xmin - 0.1, xmax + 0.1)
+    ax.set_ylim(ymin - 0.1, ymax + 0.1)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def arena_figure(layout: Layout, k_min: float, pose: np.ndarray, radius: float,
+                 sensor_angles: Sequence[float], readings: np.ndarray) -> plt.Figure:
+    """Fig. 1: the layout with the robot at ``pose`` and its proximity rays as measured."""
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    draw_layout(ax, layout, k_min)
+    x, y, yaw = pose
+    for angle, reading in zip(sensor_angles, readings, strict=True):
+        d = np.array([np.cos(yaw + angle), np.sin(yaw + angle)])
+        a, b = np.array([x, y]) + d * radius, np.array([x, y]) + d * (radius + reading)
+        ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:red", lw=0.8)
+        ax.plot(*b, marker="v", color="tab:red", ms=3)
+    ax.add_patch(Circle((x, y), radius, fc="tab:blue", ec="navy"))
+    ax.plot([x, x + radius * np.cos(yaw)], [y, y + radius * np.sin(yaw)], color="white", lw=1.5)
+    ax.set_title(f"arena: {layout.name}")
+    ax.legend(loc="lower right", fontsize=7)
+    return fig
+
+
+def trajectories_figure(layout: Layout, k_min: float, trajectories: Sequence[np.ndarray],
+                        success: Sequence[bool], title: str) -> plt.Figure:
+    """Fig. 2: greedy trajectories (green: reached the light, red: did not)."""
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    draw_layout(ax, layout, k_min)
+    for path, ok in zip(trajectories, success, strict=False):
+        color = "tab:green" if ok else "tab:red"
+        ax.plot(path[:, 0], path[:, 1], color=color, lw=1.0, alpha=0.8)
+        ax.plot(path[0, 0], path[0, 1], "o", color=color, ms=3)
+    ax.set_title(title, fontsize=9)
+    return fig
+
+
+def learning_curve_figure(history: Sequence[dict[str, float]], title: str) -> plt.Figure:
+    """Training success rate and return over steps."""
+    steps = [h["step"] for h in history]
+    fig, ax = plt.subplots(figsize=(5, 3))
+    ax.plot(steps, [h["train/success_rate"] for h in history], label="train/success_rate")
+    ax.set_xlabel("robot-steps")
+    ax.set_ylabel("success rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    return fig

@@ -1,0 +1,106 @@
+"""Train one agent in one arena: ``python -m pipeline.stages.train arena=corridor seed=0``.
+
+Writes into ``out_dir``: ``q_table.npz`` (with its discretisation and arena), ``metrics.json``,
+``learning_curve.csv``, ``arena.png`` (Fig. 1) and ``trajectories.png`` (Fig. 2).
+"""
+
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import hydra
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from pipeline.agents.discretise import Discretiser
+from pipeline.agents.evaluate import Evaluation, evaluate
+from pipeline.agents.tabular import QLearningConfig, greedy_policy, train_qlearning
+from pipeline.arena.episodes import ArenaBatch, make_arena_batch
+from pipeline.io import save_csv, save_figure, save_json, save_npz
+from pipeline.plots import arena_figure, learning_curve_figure, trajectories_figure
+
+log = logging.getLogger(__name__)
+
+
+def container(node: Any) -> Any:
+    """A resolved plain-Python copy of a config node."""
+    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+
+
+def build(cfg: DictConfig) -> tuple[ArenaBatch, Discretiser, QLearningConfig]:
+    """Validate the config and build the arena batch and learner settings (fails fast)."""
+    if cfg.agent.name != "qlearning":
+        raise ValueError(f"agent {cfg.agent.name!r} is not supported by this stage yet; "
+                         "use agent=qlearning")
+    agent = QLearningConfig.from_dict(cfg.agent)
+    batch = make_arena_batch(container(cfg.arena), robot=container(cfg.robot),
+                             rf=container(cfg.rf))
+    disc = Discretiser(tuple(cfg.agent.dist_edges), int(cfg.agent.angle_bins),
+                       float(cfg.agent.near), batch.robot.n_sensors)
+    return batch, disc, agent
+
+
+def eval_starts(batch: ArenaBatch, cfg: DictConfig) -> np.ndarray:
+    """The fixed evaluation starts (``eval.seed``, ``eval.episodes``)."""
+    return batch.sample_starts(np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes))
+
+
+def write_figures(out: Path, batch: ArenaBatch, ev: Evaluation, title: str) -> None:
+    """``arena.png`` (robot at the first evaluation start, rays as sensed) and
+    ``trajectories.png``."""
+    pose = ev.trajectories[0][0]
+    obs = batch.reset(np.array([0]), pose[None])[0]
+    layout, robot = batch.layout, batch.robot
+    save_figure(out / "arena.png", arena_figure(layout, batch.rf.k_min, pose, robot.radius,
+                                                robot.sensor_angles, obs[2:]))
+    rate = ev.success.mean()
+    save_figure(out / "trajectories.png", trajectories_figure(
+        layout, batch.rf.k_min, ev.trajectories, ev.success,
+        f"{title}: {len(ev.trajectories)} greedy runs (success {rate:.0%} of {len(ev.success)})"))
+
+
+def run(cfg: DictConfig) -> dict[str, float]:
+    """Train, evaluate and write every artefact of one run; returns its metrics."""
+    batch, disc, agent = build(cfg)
+    out = Path(cfg.out_dir)
+    name = f"{cfg.arena.name}/{cfg.agent.name}/seed {cfg.seed}"
+    log.info("training %s: %d steps, K=%d copies, %d states", name, agent.total_steps,
+             batch.copies, disc.n_states)
+    try:
+        result = train_qlearning(batch, disc, agent, np.random.default_rng(cfg.seed))
+        t0 = time.perf_counter()
+        ev = evaluate(batch, greedy_policy(result.q, disc), eval_starts(batch, cfg),
+                      record=int(cfg.eval.trajectories))
+        metrics = {**ev.metrics(), "train/steps": float(result.steps),
+                   "train/wall_s": result.wall_s, "eval/wall_s": time.perf_counter() - t0,
+                   "perf/steps_per_s": result.steps / result.wall_s}
+        meta = {"arena": container(cfg.arena), "robot": container(cfg.robot),
+                "rf": container(cfg.rf), "discretisation": disc.to_dict(),
+                "agent": container(cfg.agent), "seed": int(cfg.seed)}
+        save_npz(out / "q_table.npz", meta, q=result.q)
+        save_csv(out / "learning_curve.csv", result.history)
+        save_figure(out / "learning_curve.png", learning_curve_figure(result.history, name))
+        write_figures(out, batch, ev, name)
+        save_json(out / "metrics.json", metrics)
+    finally:
+        batch.close()
+    log.info("%s: eval/success_rate %.3f, mean steps %.1f, %.0f steps/s -> %s", name,
+             metrics["eval/success_rate"], metrics["eval/mean_steps"],
+             metrics["perf/steps_per_s"], out)
+    return metrics
+
+
+@hydra.main(config_path="../../conf", config_name="config", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    """Hydra entry point; returns ``eval/success_rate`` (for sweeps)."""
+    try:
+        return run(cfg)["eval/success_rate"]
+    except (ValueError, FileNotFoundError) as e:
+        log.error("%s", e)
+        sys.exit(f"error: {e}")
+
+
+if __name__ == "__main__":
+    main()
