@@ -8,7 +8,7 @@ import numpy as np
 
 from pipeline.mdp.estimate import estimate_mdp
 from pipeline.mdp.finite import q_values
-from pipeline.mdp.random_mdps import random_skill_problem
+from pipeline.mdp.random_mdps import random_skill_problem, random_sparse_mdp
 from pipeline.mdp.skill import RULES, agreement, skill_mdp
 
 T = TypeVar("T")
@@ -33,9 +33,11 @@ def run_bench(
 ) -> list[str]:
     """Time ``q_values``, ``skill_mdp`` and ``estimate_mdp`` on large sparse models.
 
-    The solved model is a random stochastic MDP (:mod:`pipeline.mdp.random_mdps`) with
-    only 3 terminal states, so that value iteration needs close to its worst-case number
-    of sweeps, and half of its states in the skill. ``estimate_mdp`` is timed on uniformly
+    Two models of ``n_states`` x ``n_actions`` with ``n_successors`` random successors per
+    ``(s, a)`` are solved: a plain random MDP without terminal states (the worst case for
+    value iteration) and a random stochastic skill problem
+    (:mod:`pipeline.mdp.random_mdps`) with only 3 terminal states and half of its states
+    in the skill, whose skill MDPs are then built. ``estimate_mdp`` is timed on uniformly
     random transitions over 20,480 states x 3 actions, 1 % of them ending an episode.
 
     Args:
@@ -51,9 +53,12 @@ def run_bench(
     """
     rng = np.random.default_rng(seed)
     lines: list[str] = []
+    plain = random_sparse_mdp(rng, n_states, n_actions, n_successors, gamma)
+    label = f"q_values, plain random MDP {n_states} x {n_actions}, gamma {gamma}, tol 1e-10"
+    _timed(lines, label, lambda: q_values(plain))
     mdp, skill = _timed(
         lines,
-        f"random MDP: {n_states} states x {n_actions} actions, {n_successors} successors",
+        f"random skill problem: {n_states} x {n_actions}, {n_successors} successors",
         lambda: random_skill_problem(
             rng,
             n_states,
@@ -66,7 +71,7 @@ def run_bench(
             skill_fraction=0.5,
         ),
     )
-    q = _timed(lines, f"q_values(M), gamma {gamma}, tol 1e-10", lambda: q_values(mdp))
+    q = _timed(lines, f"q_values(M) of the skill problem, gamma {gamma}", lambda: q_values(mdp))
     skill_mdps = {
         rule: _timed(
             lines,

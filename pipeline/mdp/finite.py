@@ -147,20 +147,29 @@ def q_values(mdp: FiniteMDP, tol: float = 1e-10, max_sweeps: int = 100_000) -> n
     if not tol > 0:
         raise ValueError(f"tol must be positive, got {tol}")
     n_states, n_actions, gamma = mdp.n_states, mdp.n_actions, mdp.gamma
-    reward = expected_reward(mdp)
-    p_rows, live = mdp.p_rows, ~mdp.terminal
+    # Action-major rows (a*S + s): the max over actions is then over contiguous blocks,
+    # several times faster than numpy's max along a short last axis.
+    by_action = (np.arange(n_actions)[:, None] + n_actions * np.arange(n_states)).ravel()
+    discounted_p = mdp.p_rows[by_action] * gamma
+    reward = expected_reward(mdp).T.ravel()
+    terminal = np.flatnonzero(mdp.terminal)
     threshold = tol * (1.0 - gamma) / gamma if gamma > 0 else np.inf
     v = np.zeros(n_states)
     for _ in range(max_sweeps):
-        q = reward + gamma * (p_rows @ v).reshape(n_states, n_actions)
-        v_next = np.where(live, q.max(axis=1), 0.0)
+        q = (discounted_p @ v + reward).reshape(n_actions, n_states)
+        v_next = q.max(axis=0)
+        v_next[terminal] = 0.0
         change = float(np.max(np.abs(v_next - v)))
         v = v_next
-        rounding = _ROUNDING_ULPS * np.finfo(float).eps * float(np.max(np.abs(v)))
-        if change < threshold or change <= rounding:
-            q[~live] = 0.0
-            return q
+        if change < threshold or change <= _rounding(v):
+            q[:, terminal] = 0.0
+            return np.ascontiguousarray(q.T)
     raise RuntimeError(f"value iteration did not reach tol={tol} in {max_sweeps} sweeps")
+
+
+def _rounding(v: np.ndarray) -> float:
+    """A change of V this small is float64 rounding noise, not progress."""
+    return _ROUNDING_ULPS * float(np.finfo(float).eps) * float(np.max(np.abs(v)))
 
 
 def to_sparse(mdp: FiniteMDP) -> FiniteMDP:

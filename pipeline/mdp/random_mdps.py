@@ -109,6 +109,36 @@ def random_skill_problem(
     return SkillProblem(FiniteMDP(P=p_rows, R=r_rows, gamma=gamma, terminal=terminal), skill)
 
 
+def random_sparse_mdp(
+    rng: np.random.Generator, n_states: int, n_actions: int, n_successors: int, gamma: float
+) -> FiniteMDP:
+    """A plain random sparse MDP: no terminal states, no skill, rewards uniform in [0, 1).
+
+    Every ``(s, a)`` has ``n_successors`` uniformly drawn successors with Dirichlet(1)
+    probabilities — the slowest kind of model for value iteration, which then contracts
+    at exactly ``gamma`` per sweep.
+
+    Args:
+        rng: Source of randomness.
+        n_states: Number of states.
+        n_actions: Number of actions.
+        n_successors: Successors per ``(s, a)``.
+        gamma: Discount factor.
+
+    Returns:
+        A sparse :class:`FiniteMDP`.
+    """
+    n_rows = n_states * n_actions
+    rows = np.repeat(np.arange(n_rows), n_successors)
+    cols = rng.integers(0, n_states, rows.size)
+    probs = rng.dirichlet(np.ones(n_successors), n_rows).ravel()
+    p_rows = sp.csr_array((probs, (rows, cols)), shape=(n_rows, n_states))
+    p_rows.sum_duplicates()  # a successor drawn twice: one entry with the summed probability
+    rewards = p_rows.copy()
+    rewards.data = rng.random(rewards.nnz)
+    return FiniteMDP(P=p_rows, R=rewards, gamma=gamma, terminal=np.zeros(n_states, dtype=bool))
+
+
 def _successors(
     rng: np.random.Generator, skill: np.ndarray, n_actions: int, k: int
 ) -> tuple[np.ndarray, np.ndarray]:
