@@ -19,6 +19,7 @@ def load_group(group: str, name: str) -> dict[str, Any]:
 
     Raises:
         ValueError: if there is no such file; the message lists the known names.
+
     """
     path = CONF_DIR / group / f"{name}.yaml"
     if not path.is_file():
@@ -27,8 +28,6 @@ def load_group(group: str, name: str) -> dict[str, Any]:
                 f"config tree {CONF_DIR} not found: install the project in editable mode "
                 "from its repository (pip install -e .)"
             )
-        raise ValueError(
-            f"unknown {group} {name!r}; known: {', '.join(known_options(group))}"
-        )
+        raise ValueError(f"unknown {group} {name!r}; known: {', '.join(known_options(group))}")
     with path.open() as f:
         return yaml.safe_load(f)

@@ -62,6 +62,7 @@ def load_npz(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
 
     Raises:
         FileNotFoundError: naming the missing artefact.
+
     """
     path = Path(path)
     if not path.is_file():

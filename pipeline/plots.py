@@ -17,25 +17,41 @@ def wall_corners(wall: Wall) -> np.ndarray:
     c, s = np.cos(wall.yaw), np.sin(wall.yaw)
     along, across = np.array([c, s]) * wall.length / 2, np.array([-s, c]) * wall.thickness / 2
     centre = np.asarray(wall.centre)
-    return np.array([centre - along - across, centre + along - across,
-                     centre + along + across, centre - along + across])
+    return np.array(
+        [
+            centre - along - across,
+            centre + along - across,
+            centre + along + across,
+            centre - along + across,
+        ]
+    )
 
 
 def draw_layout(ax: plt.Axes, layout: Layout, k_min: float) -> None:
     """Boundary, start region, obstacles, walls and the light onto ``ax``."""
     xmin, ymin, xmax, ymax = layout.boundary
-    ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, lw=1.5,
-                           ec="black"))
+    ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, lw=1.5, ec="black"))
     s = layout.start
-    ax.add_patch(Rectangle((s.x[0], s.y[0]), s.x[1] - s.x[0], s.y[1] - s.y[0], fill=True,
-                           fc="tab:green", alpha=0.12, ec="tab:green", ls="--",
-                           label="start region"))
+    ax.add_patch(
+        Rectangle(
+            (s.x[0], s.y[0]),
+            s.x[1] - s.x[0],
+            s.y[1] - s.y[0],
+            fill=True,
+            fc="tab:green",
+            alpha=0.12,
+            ec="tab:green",
+            ls="--",
+            label="start region",
+        )
+    )
     for cyl in layout.cylinders:
         ax.add_patch(Circle(cyl.centre, cyl.radius, fc="0.55", ec="black"))
     for wall in layout.walls:
         ax.add_patch(Polygon(wall_corners(wall), closed=True, fc="0.25", ec="black"))
-    ax.add_patch(Circle(layout.light, k_min, fc="gold", ec="darkorange", lw=1.5,
-                        label="light (K_min)"))
+    ax.add_patch(
+        Circle(layout.light, k_min, fc="gold", ec="darkorange", lw=1.5, label="light (K_min)")
+    )
     ax.set_xlim(xmin - 0.1, xmax + 0.1)
     ax.set_ylim(ymin - 0.1, ymax + 0.1)
     ax.set_aspect("equal")
@@ -43,8 +59,14 @@ def draw_layout(ax: plt.Axes, layout: Layout, k_min: float) -> None:
     ax.set_yticks([])
 
 
-def arena_figure(layout: Layout, k_min: float, pose: np.ndarray, radius: float,
-                 sensor_angles: Sequence[float], readings: np.ndarray) -> plt.Figure:
+def arena_figure(
+    layout: Layout,
+    k_min: float,
+    pose: np.ndarray,
+    radius: float,
+    sensor_angles: Sequence[float],
+    readings: np.ndarray,
+) -> plt.Figure:
     """Fig. 1: the layout with the robot at ``pose`` and its proximity rays as measured."""
     fig, ax = plt.subplots(figsize=(4.5, 4.5))
     draw_layout(ax, layout, k_min)
@@ -61,8 +83,13 @@ def arena_figure(layout: Layout, k_min: float, pose: np.ndarray, radius: float,
     return fig
 
 
-def trajectories_figure(layout: Layout, k_min: float, trajectories: Sequence[np.ndarray],
-                        success: Sequence[bool], title: str) -> plt.Figure:
+def trajectories_figure(
+    layout: Layout,
+    k_min: float,
+    trajectories: Sequence[np.ndarray],
+    success: Sequence[bool],
+    title: str,
+) -> plt.Figure:
     """Fig. 2: greedy trajectories (green: reached the light, red: did not)."""
     fig, ax = plt.subplots(figsize=(4.5, 4.5))
     draw_layout(ax, layout, k_min)

@@ -19,8 +19,7 @@ class UniversalRF:
     def __post_init__(self) -> None:
         if not 0.0 < self.k_min < self.k_max:
             raise ValueError(
-                f"universal RF needs 0 < k_min < k_max, got k_min={self.k_min}, "
-                f"k_max={self.k_max}"
+                f"universal RF needs 0 < k_min < k_max, got k_min={self.k_min}, k_max={self.k_max}"
             )
         if self.max_steps < 1:
             raise ValueError(f"universal RF max_steps must be >= 1, got {self.max_steps}")
@@ -36,6 +35,7 @@ def universal_rf(light_dist: np.ndarray, k_min: float, k_max: float) -> np.ndarr
 
     Returns:
         float64 rewards of the same shape.
+
     """
     d = np.asarray(light_dist, dtype=np.float64)
     return np.where(d <= k_min, REWARD_LIGHT, np.where(d >= k_max, REWARD_FAR, 0.0))
@@ -50,6 +50,7 @@ def episode_outcome(
 
     Returns:
         ``(reward, terminated, reached_light)`` arrays of the shape of ``light_dist``.
+
     """
     reached = np.asarray(light_dist) <= rf.k_min
     reward = np.where(outside, REWARD_FAR, universal_rf(light_dist, rf.k_min, rf.k_max))

@@ -16,5 +16,5 @@ progress_every_s: 15     # progress line on the console at most this often
 # Policy selection: every select_every_steps the greedy policy runs from select_episodes
 # fixed validation starts (drawn from the training seed); the best-scoring Q is kept.
 # select_episodes: 0 keeps the final Q.
-select_every_steps: 50000
+select_every_steps: 100000
 select_episodes: 100

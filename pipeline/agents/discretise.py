@@ -44,7 +44,7 @@ class Discretiser:
         width = 2 * np.pi / self.angle_bins
         angle_bin = np.floor((obs[:, 1] + np.pi + width / 2) / width).astype(np.int64)
         angle_bin %= self.angle_bins
-        bits = (obs[:, 2:2 + self.n_sensors] < self.near).astype(np.int64)
+        bits = (obs[:, 2 : 2 + self.n_sensors] < self.near).astype(np.int64)
         pattern = bits @ (1 << np.arange(self.n_sensors, dtype=np.int64))
         return ((dist_bin * self.angle_bins + angle_bin) << self.n_sensors) | pattern
 
@@ -57,5 +57,9 @@ class Discretiser:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Discretiser":
         """Inverse of :meth:`to_dict`."""
-        return cls(tuple(float(e) for e in d["dist_edges"]), int(d["angle_bins"]),
-                   float(d["near"]), int(d["n_sensors"]))
+        return cls(
+            tuple(float(e) for e in d["dist_edges"]),
+            int(d["angle_bins"]),
+            float(d["near"]),
+            int(d["n_sensors"]),
+        )

@@ -29,8 +29,7 @@ class Evaluation:
         }
 
 
-def evaluate(batch: ArenaBatch, policy: Policy, starts: np.ndarray,
-             record: int = 20) -> Evaluation:
+def evaluate(batch: ArenaBatch, policy: Policy, starts: np.ndarray, record: int = 20) -> Evaluation:
     """Run one episode from each start pose (n, 3) with ``policy``, K episodes at a time.
 
     A copy that finishes takes the next start in the list, so the outcome depends only

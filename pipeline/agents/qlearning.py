@@ -22,8 +22,16 @@ def epsilon_greedy(q_rows: np.ndarray, epsilon: float, rng: np.random.Generator)
     return np.where(explore, rng.integers(0, n_actions, k), pick)
 
 
-def q_update(q: np.ndarray, s: np.ndarray, a: np.ndarray, r: np.ndarray, s_next: np.ndarray,
-             terminal: np.ndarray, alpha: float, gamma: float) -> None:
+def q_update(
+    q: np.ndarray,
+    s: np.ndarray,
+    a: np.ndarray,
+    r: np.ndarray,
+    s_next: np.ndarray,
+    terminal: np.ndarray,
+    alpha: float,
+    gamma: float,
+) -> None:
     """One Q-learning step for a batch of transitions, in place.
 
     ``Q(s,a) += alpha * mean(TD errors of this batch at (s,a))``: transitions that share

@@ -51,8 +51,11 @@ class QLearningConfig:
 
 @dataclass
 class TrainResult:
-    """The selected Q-table, its learning curve (one dict of metrics per log point) and
-    the greedy validation scores that selected it (``(step, success rate)`` pairs)."""
+    """The selected Q-table, its learning curve and the scores that selected it.
+
+    ``history`` has one dict of metrics per log point, ``selection`` the greedy validation
+    scores as ``(step, success rate)`` pairs.
+    """
 
     q: np.ndarray
     history: list[dict[str, float]] = field(default_factory=list)
@@ -80,16 +83,18 @@ class Selector:
         """Score the greedy policy of ``q``; keep a copy if it is the best so far."""
         from pipeline.agents.evaluate import evaluate
 
-        score = float(evaluate(self.batch, greedy_policy(q, self.disc), self.starts,
-                               record=0).success.mean())
+        score = float(
+            evaluate(self.batch, greedy_policy(q, self.disc), self.starts, record=0).success.mean()
+        )
         self.scores.append((step, score))
         if score >= self.best_score:
             self.best_score, self.best_q, self.best_step = score, q.copy(), step
         return score
 
 
-def train_qlearning(batch: ArenaBatch, disc: Discretiser, cfg: QLearningConfig,
-                    rng: np.random.Generator) -> TrainResult:
+def train_qlearning(
+    batch: ArenaBatch, disc: Discretiser, cfg: QLearningConfig, rng: np.random.Generator
+) -> TrainResult:
     """Q-learning for ``cfg.total_steps`` robot-steps (rounded up to whole ticks of K)."""
     k = batch.copies
     q = np.full((disc.n_states, batch.robot.n_actions), cfg.q_init, dtype=np.float64)
@@ -120,8 +125,9 @@ def train_qlearning(batch: ArenaBatch, disc: Discretiser, cfg: QLearningConfig,
             s_next[done] = disc(batch.reset(done, batch.sample_starts(rng, len(done)))[done])
         s = s_next
         steps = (tick + 1) * k
-        if cfg.select_episodes and (steps - last_select >= cfg.select_every_steps
-                                    or tick == ticks - 1):
+        if cfg.select_episodes and (
+            steps - last_select >= cfg.select_every_steps or tick == ticks - 1
+        ):
             last_select = steps
             greedy_success = selector.offer(q, steps)
             # the validation episodes took over the copies: start fresh training episodes
@@ -132,8 +138,7 @@ def train_qlearning(batch: ArenaBatch, disc: Discretiser, cfg: QLearningConfig,
             point = {
                 "step": float(steps),
                 "train/return": float(np.mean(finished_returns)) if finished_returns else 0.0,
-                "train/success_rate": float(np.mean(finished_success)) if finished_success
-                else 0.0,
+                "train/success_rate": float(np.mean(finished_success)) if finished_success else 0.0,
                 "train/episodes": float(len(finished_returns)),
                 "train/greedy_success_rate": greedy_success,
                 "train/epsilon": eps,
@@ -145,17 +150,26 @@ def train_qlearning(batch: ArenaBatch, disc: Discretiser, cfg: QLearningConfig,
             last_log_step, last_log_t = steps, now
             if now - last_print >= cfg.progress_every_s or tick == ticks - 1:
                 last_print = now
-                log.info("step %d/%d  %.0f steps/s  success %.2f  greedy %.2f  return %.1f"
-                         "  eps %.3f", steps, ticks * k, point["perf/steps_per_s"],
-                         point["train/success_rate"], greedy_success, point["train/return"],
-                         eps)
+                log.info(
+                    "step %d/%d  %.0f steps/s  success %.2f  greedy %.2f  return %.1f  eps %.3f",
+                    steps,
+                    ticks * k,
+                    point["perf/steps_per_s"],
+                    point["train/success_rate"],
+                    greedy_success,
+                    point["train/return"],
+                    eps,
+                )
     result.steps = ticks * k
     result.wall_s = time.perf_counter() - start
     if selector.best_q is not None:
         result.q, result.selected_step = selector.best_q, selector.best_step
         result.selection = selector.scores
-        log.info("selected the greedy policy of step %d (validation success %.3f)",
-                 selector.best_step, selector.best_score)
+        log.info(
+            "selected the greedy policy of step %d (validation success %.3f)",
+            selector.best_step,
+            selector.best_score,
+        )
     else:
         result.selected_step = result.steps
     return result

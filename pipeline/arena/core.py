@@ -34,6 +34,7 @@ class BatchedArena:
     Attributes:
         pose: (K, 3) float64 ``(x, y, yaw)`` per copy, in layout coordinates.
         pybullet_s: seconds spent inside PyBullet calls since construction (for benchmarks).
+
     """
 
     def __init__(self, layout: Layout, robot: RobotSpec, copies: int, num_threads: int = 0):
@@ -46,8 +47,10 @@ class BatchedArena:
         self.z = robot.radius
         self._build()
         self.pose = np.zeros((copies, 3))
-        self.pose[:, :2] = [(layout.start.x[0] + layout.start.x[1]) / 2,
-                            (layout.start.y[0] + layout.start.y[1]) / 2]
+        self.pose[:, :2] = [
+            (layout.start.x[0] + layout.start.x[1]) / 2,
+            (layout.start.y[0] + layout.start.y[1]) / 2,
+        ]
         self._sensor_angles = np.asarray(robot.sensor_angles)
         self.pybullet_s = 0.0
 
@@ -64,26 +67,39 @@ class BatchedArena:
         c.setGravity(0, 0, 0)
         shapes = []  # (collision shape, xy, yaw) in layout coordinates
         for cyl in self.layout.cylinders:
-            shape = c.createCollisionShape(p.GEOM_CYLINDER, radius=cyl.radius,
-                                           height=OBSTACLE_HEIGHT)
+            shape = c.createCollisionShape(
+                p.GEOM_CYLINDER, radius=cyl.radius, height=OBSTACLE_HEIGHT
+            )
             shapes.append((shape, cyl.centre, 0.0))
         for wall in self.layout.walls:
             half = [wall.length / 2, wall.thickness / 2, OBSTACLE_HEIGHT / 2]
-            shapes.append((c.createCollisionShape(p.GEOM_BOX, halfExtents=half),
-                           wall.centre, wall.yaw))
+            shapes.append(
+                (c.createCollisionShape(p.GEOM_BOX, halfExtents=half), wall.centre, wall.yaw)
+            )
         for off in self.offsets:
             for shape, xy, yaw in shapes:
                 body = c.createMultiBody(
-                    baseMass=0, baseCollisionShapeIndex=shape,
+                    baseMass=0,
+                    baseCollisionShapeIndex=shape,
                     basePosition=[xy[0] + off[0], xy[1] + off[1], OBSTACLE_HEIGHT / 2],
                     baseOrientation=c.getQuaternionFromEuler([0, 0, yaw]),
-                    useMaximalCoordinates=True)
-                c.setCollisionFilterGroupMask(body, -1, OBSTACLE_GROUP, OBSTACLE_GROUP | ROBOT_GROUP)
+                    useMaximalCoordinates=True,
+                )
+                c.setCollisionFilterGroupMask(
+                    body, -1, OBSTACLE_GROUP, OBSTACLE_GROUP | ROBOT_GROUP
+                )
         sphere = c.createCollisionShape(p.GEOM_SPHERE, radius=self.robot.radius)
-        self.bodies = np.array([
-            c.createMultiBody(baseMass=1.0, baseCollisionShapeIndex=sphere,
-                              basePosition=[off[0], off[1], self.z], useMaximalCoordinates=True)
-            for off in self.offsets])
+        self.bodies = np.array(
+            [
+                c.createMultiBody(
+                    baseMass=1.0,
+                    baseCollisionShapeIndex=sphere,
+                    basePosition=[off[0], off[1], self.z],
+                    useMaximalCoordinates=True,
+                )
+                for off in self.offsets
+            ]
+        )
         for body in self.bodies:
             c.setCollisionFilterGroupMask(int(body), -1, ROBOT_GROUP, OBSTACLE_GROUP)
         self._copy_of_body = {int(b): k for k, b in enumerate(self.bodies)}
@@ -145,19 +161,22 @@ class BatchedArena:
 
         Args:
             idx: the copies to sense (default: all K), all cast in one ``rayTestBatch``.
+
         """
         idx = np.arange(self.copies) if idx is None else np.asarray(idx)
         r, reach = self.robot.radius, self.robot.radius + self.robot.sensor_range
         angles = self.pose[idx, 2:3] + self._sensor_angles  # (n, n_sensors)
         centre = self.pose[idx, :2] + self.offsets[idx]
-        origin = np.repeat(np.column_stack([centre, np.full(len(idx), self.z)]),
-                           len(self._sensor_angles), axis=0)
+        origin = np.repeat(
+            np.column_stack([centre, np.full(len(idx), self.z)]), len(self._sensor_angles), axis=0
+        )
         target = origin.copy()
         target[:, 0] += reach * np.cos(angles).ravel()
         target[:, 1] += reach * np.sin(angles).ravel()
         t0 = time.perf_counter()
-        hits = self.client.rayTestBatch(origin, target, numThreads=self.num_threads,
-                                        collisionFilterMask=OBSTACLE_GROUP)
+        hits = self.client.rayTestBatch(
+            origin, target, numThreads=self.num_threads, collisionFilterMask=OBSTACLE_GROUP
+        )
         self.pybullet_s += time.perf_counter() - t0
         fraction = np.fromiter((h[2] for h in hits), dtype=np.float64, count=len(hits))
         missed = np.fromiter((h[0] < 0 for h in hits), dtype=bool, count=len(hits))
@@ -165,8 +184,11 @@ class BatchedArena:
         return dist.reshape(len(idx), -1)
 
     def observe(self, idx: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Observations (n, 2 + n_sensors) float32 of copies ``idx`` (default all) and
-        whether each robot is inside the boundary."""
+        """Observations (n, 2 + n_sensors) float32 of copies ``idx`` (default all).
+
+        Returns:
+            ``(obs, inside)``: observations and whether each robot is inside the boundary.
+        """
         pose = self.pose if idx is None else self.pose[idx]
         dist, angle = light_sensor(pose, self.layout.light)
         obs = np.column_stack([dist, angle, self.proximity(idx)]).astype(np.float32)

@@ -32,8 +32,9 @@ class Step:
 class ArenaBatch:
     """K episodic copies of one arena (see :class:`~pipeline.arena.core.BatchedArena`)."""
 
-    def __init__(self, layout: Layout, robot: RobotSpec, rf: UniversalRF, copies: int,
-                 num_threads: int = 0):
+    def __init__(
+        self, layout: Layout, robot: RobotSpec, rf: UniversalRF, copies: int, num_threads: int = 0
+    ):
         validate_layout(layout, robot.radius, rf.k_min)
         self.layout, self.robot, self.rf = layout, robot, rf
         self.core = BatchedArena(layout, robot, copies, num_threads=num_threads)
@@ -49,20 +50,22 @@ class ArenaBatch:
     def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` start poses drawn uniformly from the start region (always collision-free)."""
         s = self.layout.start
-        return np.column_stack([rng.uniform(*s.x, n), rng.uniform(*s.y, n),
-                                rng.uniform(*s.yaw, n)])
+        return np.column_stack([rng.uniform(*s.x, n), rng.uniform(*s.y, n), rng.uniform(*s.yaw, n)])
 
     def check_poses(self, idx: np.ndarray, pose: np.ndarray) -> None:
         """Refuse poses outside the boundary or overlapping an obstacle (LayoutError)."""
         pose = np.asarray(pose, dtype=np.float64).reshape(-1, 3)
         outside = ~self.layout.inside(pose[:, :2])
         overlap = self.core.overlapping(np.asarray(idx), pose)
-        for bad, why in ((outside, "lies outside the boundary"),
-                         (overlap, "overlaps an obstacle or wall")):
+        for bad, why in (
+            (outside, "lies outside the boundary"),
+            (overlap, "overlaps an obstacle or wall"),
+        ):
             if bad.any():
                 x, y, yaw = pose[np.argmax(bad)]
-                raise LayoutError(f"arena {self.layout.name}: pose ({x:.3f}, {y:.3f}, "
-                                  f"{yaw:.3f}) {why}")
+                raise LayoutError(
+                    f"arena {self.layout.name}: pose ({x:.3f}, {y:.3f}, {yaw:.3f}) {why}"
+                )
 
     def reset(self, idx: np.ndarray, pose: np.ndarray) -> np.ndarray:
         """Start new episodes in copies ``idx`` at ``pose`` (n, 3); returns all K observations."""
@@ -86,9 +89,12 @@ class ArenaBatch:
         self.core.close()
 
 
-def make_arena_batch(arena: str | Mapping[str, Any], copies: int | None = None,
-                     robot: Mapping[str, Any] | None = None,
-                     rf: Mapping[str, Any] | None = None) -> ArenaBatch:
+def make_arena_batch(
+    arena: str | Mapping[str, Any],
+    copies: int | None = None,
+    robot: Mapping[str, Any] | None = None,
+    rf: Mapping[str, Any] | None = None,
+) -> ArenaBatch:
     """Build an :class:`ArenaBatch` from config mappings (defaults: ``conf/`` files).
 
     Args:
@@ -96,11 +102,13 @@ def make_arena_batch(arena: str | Mapping[str, Any], copies: int | None = None,
         copies: K; default ``arena.copies``.
         robot: a ``conf/robot`` mapping; default ``conf/robot/default.yaml``.
         rf: a ``conf/rf`` mapping; default ``conf/rf/universal.yaml``.
+
     """
     spec = load_group("arena", arena) if isinstance(arena, str) else arena
     robot_spec = RobotSpec.from_dict(robot or load_group("robot", "default"))
     rf_spec = dict(rf or load_group("rf", "universal"))
-    universal = UniversalRF(float(rf_spec["k_min"]), float(rf_spec["k_max"]),
-                            int(rf_spec["max_steps"]))
+    universal = UniversalRF(
+        float(rf_spec["k_min"]), float(rf_spec["k_max"]), int(rf_spec["max_steps"])
+    )
     k = int(copies if copies is not None else spec.get("copies", 1))
     return ArenaBatch(load_layout(spec), robot_spec, universal, k)

@@ -43,8 +43,11 @@ class ArenaEnv(gym.Env):
     def __init__(self, arena: str = "open", **overrides: Any):
         self._batch = make_arena_batch(arena, copies=1, **overrides)
         robot, layout = self._batch.robot, self._batch.layout
-        diag = float(np.hypot(layout.boundary[2] - layout.boundary[0],
-                              layout.boundary[3] - layout.boundary[1]))
+        diag = float(
+            np.hypot(
+                layout.boundary[2] - layout.boundary[0], layout.boundary[3] - layout.boundary[1]
+            )
+        )
         n = robot.n_sensors
         low = np.array([0.0, -np.pi] + [0.0] * n, dtype=np.float32)
         high = np.array([diag + 1.0, np.pi] + [robot.sensor_range] * n, dtype=np.float32)
@@ -94,8 +97,13 @@ class ArenaEnv(gym.Env):
             raise ValueError(f"action must be one of 0..{self.action_space.n - 1}, got {action!r}")
         out = self._batch.step(np.array([int(action)]))
         info = {"reached_light": bool(out.reached[0]), "blocked": bool(out.blocked[0])}
-        return (out.obs[0].copy(), float(out.reward[0]), bool(out.terminated[0]),
-                bool(out.truncated[0]), info)
+        return (
+            out.obs[0].copy(),
+            float(out.reward[0]),
+            bool(out.terminated[0]),
+            bool(out.truncated[0]),
+            info,
+        )
 
     def close(self) -> None:
         """Release the PyBullet client."""

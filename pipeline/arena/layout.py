@@ -120,20 +120,26 @@ def parse_layout(spec: Mapping[str, Any]) -> Layout:
     known = {"name", "copies", "boundary", "light", "start", "cylinders", "walls"}
     unknown = set(spec) - known
     if unknown:
-        raise LayoutError(f"arena layout has unknown keys {sorted(unknown)}; known: {sorted(known)}")
+        raise LayoutError(
+            f"arena layout has unknown keys {sorted(unknown)}; known: {sorted(known)}"
+        )
     name = str(spec.get("name", "?"))
     boundary = np.asarray(spec["boundary"], dtype=np.float64)
     if boundary.shape != (4,) or boundary[0] >= boundary[2] or boundary[1] >= boundary[3]:
-        raise LayoutError(f"arena {name}: boundary must be [xmin, ymin, xmax, ymax], got "
-                          f"{spec['boundary']!r}")
+        raise LayoutError(
+            f"arena {name}: boundary must be [xmin, ymin, xmax, ymax], got {spec['boundary']!r}"
+        )
     start = spec["start"]
     cylinders = tuple(
         Cylinder(_pair(c["centre"], f"arena {name}: cylinder {i} centre"), float(c["radius"]))
         for i, c in enumerate(spec.get("cylinders") or [])
     )
     walls = tuple(
-        Wall(_pair(w["start"], f"arena {name}: wall {i} start"),
-             _pair(w["end"], f"arena {name}: wall {i} end"), float(w["thickness"]))
+        Wall(
+            _pair(w["start"], f"arena {name}: wall {i} start"),
+            _pair(w["end"], f"arena {name}: wall {i} end"),
+            float(w["thickness"]),
+        )
         for i, w in enumerate(spec.get("walls") or [])
     )
     return Layout(
@@ -166,20 +172,27 @@ def validate_layout(layout: Layout, robot_radius: float, k_min: float) -> None:
             raise LayoutError(f"arena {n}: wall {i} needs thickness > 0 and distinct end points")
     light = np.asarray(layout.light)
     if not layout.inside(light):
-        raise LayoutError(f"arena {n}: light {layout.light} lies outside the boundary "
-                          f"{layout.boundary}")
+        raise LayoutError(
+            f"arena {n}: light {layout.light} lies outside the boundary {layout.boundary}"
+        )
     if layout.clearance(light) < robot_radius - k_min:
-        raise LayoutError(f"arena {n}: the light {layout.light} cannot be reached: obstacles "
-                          f"keep the robot farther than k_min={k_min} from it")
+        raise LayoutError(
+            f"arena {n}: the light {layout.light} cannot be reached: obstacles "
+            f"keep the robot farther than k_min={k_min} from it"
+        )
     grid = start_grid(layout.start)
     if not np.all(layout.inside(grid)):
-        raise LayoutError(f"arena {n}: start region x={layout.start.x}, y={layout.start.y} "
-                          "reaches outside the boundary")
+        raise LayoutError(
+            f"arena {n}: start region x={layout.start.x}, y={layout.start.y} "
+            "reaches outside the boundary"
+        )
     clear = layout.clearance(grid)
     if np.any(clear < robot_radius):
         bad = grid[np.argmin(clear)]
-        raise LayoutError(f"arena {n}: start region overlaps an obstacle (the robot at "
-                          f"({bad[0]:.2f}, {bad[1]:.2f}) would touch it)")
+        raise LayoutError(
+            f"arena {n}: start region overlaps an obstacle (the robot at "
+            f"({bad[0]:.2f}, {bad[1]:.2f}) would touch it)"
+        )
 
 
 def start_grid(start: StartRegion, n: int = 41) -> np.ndarray:

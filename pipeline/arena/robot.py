@@ -25,8 +25,10 @@ class RobotSpec:
             if getattr(self, key) <= 0:
                 raise LayoutError(f"robot.{key} must be > 0, got {getattr(self, key)}")
         if self.step >= self.radius:
-            raise LayoutError(f"robot.step ({self.step}) must be smaller than robot.radius "
-                              f"({self.radius}) so that no move can jump through a wall")
+            raise LayoutError(
+                f"robot.step ({self.step}) must be smaller than robot.radius "
+                f"({self.radius}) so that no move can jump through a wall"
+            )
         if not self.turns:
             raise LayoutError("robot.actions must list at least one action")
 

@@ -32,13 +32,17 @@ def container(node: Any) -> Any:
 def build(cfg: DictConfig) -> tuple[ArenaBatch, Discretiser, QLearningConfig]:
     """Validate the config and build the arena batch and learner settings (fails fast)."""
     if cfg.agent.name != "qlearning":
-        raise ValueError(f"agent {cfg.agent.name!r} is not supported by this stage yet; "
-                         "use agent=qlearning")
+        raise ValueError(
+            f"agent {cfg.agent.name!r} is not supported by this stage yet; use agent=qlearning"
+        )
     agent = QLearningConfig.from_dict(cfg.agent)
-    batch = make_arena_batch(container(cfg.arena), robot=container(cfg.robot),
-                             rf=container(cfg.rf))
-    disc = Discretiser(tuple(cfg.agent.dist_edges), int(cfg.agent.angle_bins),
-                       float(cfg.agent.near), batch.robot.n_sensors)
+    batch = make_arena_batch(container(cfg.arena), robot=container(cfg.robot), rf=container(cfg.rf))
+    disc = Discretiser(
+        tuple(cfg.agent.dist_edges),
+        int(cfg.agent.angle_bins),
+        float(cfg.agent.near),
+        batch.robot.n_sensors,
+    )
     return batch, disc, agent
 
 
@@ -48,17 +52,26 @@ def eval_starts(batch: ArenaBatch, cfg: DictConfig) -> np.ndarray:
 
 
 def write_figures(out: Path, batch: ArenaBatch, ev: Evaluation, title: str) -> None:
-    """``arena.png`` (robot at the first evaluation start, rays as sensed) and
-    ``trajectories.png``."""
+    """Write ``arena.png`` (robot at the first evaluation start) and ``trajectories.png``."""
     pose = ev.trajectories[0][0]
     obs = batch.reset(np.array([0]), pose[None])[0]
     layout, robot = batch.layout, batch.robot
-    save_figure(out / "arena.png", arena_figure(layout, batch.rf.k_min, pose, robot.radius,
-                                                robot.sensor_angles, obs[2:]))
+    save_figure(
+        out / "arena.png",
+        arena_figure(layout, batch.rf.k_min, pose, robot.radius, robot.sensor_angles, obs[2:]),
+    )
     rate = ev.success.mean()
-    save_figure(out / "trajectories.png", trajectories_figure(
-        layout, batch.rf.k_min, ev.trajectories, ev.success,
-        f"{title}: {len(ev.trajectories)} greedy runs (success {rate:.0%} of {len(ev.success)})"))
+    save_figure(
+        out / "trajectories.png",
+        trajectories_figure(
+            layout,
+            batch.rf.k_min,
+            ev.trajectories,
+            ev.success,
+            f"{title}: {len(ev.trajectories)} greedy runs "
+            f"(success {rate:.0%} of {len(ev.success)})",
+        ),
+    )
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
@@ -66,19 +79,37 @@ def run(cfg: DictConfig) -> dict[str, float]:
     batch, disc, agent = build(cfg)
     out = Path(cfg.out_dir)
     name = f"{cfg.arena.name}/{cfg.agent.name}/seed {cfg.seed}"
-    log.info("training %s: %d steps, K=%d copies, %d states", name, agent.total_steps,
-             batch.copies, disc.n_states)
+    log.info(
+        "training %s: %d steps, K=%d copies, %d states",
+        name,
+        agent.total_steps,
+        batch.copies,
+        disc.n_states,
+    )
     try:
         result = train_qlearning(batch, disc, agent, np.random.default_rng(cfg.seed))
         t0 = time.perf_counter()
-        ev = evaluate(batch, greedy_policy(result.q, disc), eval_starts(batch, cfg),
-                      record=int(cfg.eval.trajectories))
-        metrics = {**ev.metrics(), "train/steps": float(result.steps),
-                   "train/wall_s": result.wall_s, "eval/wall_s": time.perf_counter() - t0,
-                   "perf/steps_per_s": result.steps / result.wall_s}
-        meta = {"arena": container(cfg.arena), "robot": container(cfg.robot),
-                "rf": container(cfg.rf), "discretisation": disc.to_dict(),
-                "agent": container(cfg.agent), "seed": int(cfg.seed)}
+        ev = evaluate(
+            batch,
+            greedy_policy(result.q, disc),
+            eval_starts(batch, cfg),
+            record=int(cfg.eval.trajectories),
+        )
+        metrics = {
+            **ev.metrics(),
+            "train/steps": float(result.steps),
+            "train/wall_s": result.wall_s,
+            "eval/wall_s": time.perf_counter() - t0,
+            "perf/steps_per_s": result.steps / result.wall_s,
+        }
+        meta = {
+            "arena": container(cfg.arena),
+            "robot": container(cfg.robot),
+            "rf": container(cfg.rf),
+            "discretisation": disc.to_dict(),
+            "agent": container(cfg.agent),
+            "seed": int(cfg.seed),
+        }
         save_npz(out / "q_table.npz", meta, q=result.q)
         save_csv(out / "learning_curve.csv", result.history)
         save_figure(out / "learning_curve.png", learning_curve_figure(result.history, name))
@@ -86,9 +117,14 @@ def run(cfg: DictConfig) -> dict[str, float]:
         save_json(out / "metrics.json", metrics)
     finally:
         batch.close()
-    log.info("%s: eval/success_rate %.3f, mean steps %.1f, %.0f steps/s -> %s", name,
-             metrics["eval/success_rate"], metrics["eval/mean_steps"],
-             metrics["perf/steps_per_s"], out)
+    log.info(
+        "%s: eval/success_rate %.3f, mean steps %.1f, %.0f steps/s -> %s",
+        name,
+        metrics["eval/success_rate"],
+        metrics["eval/mean_steps"],
+        metrics["perf/steps_per_s"],
+        out,
+    )
     return metrics
 
 

@@ -1,0 +1,31 @@
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))  # the analytic geometry oracle
+
+import pipeline  # noqa: E402,F401  (registers the Gymnasium ids)
+from pipeline.arena.layout import LayoutError  # noqa: E402
+
+ARENA_IDS = ["urf/Obstacles-v0", "urf/WallHole-v0", "urf/Corridor-v0", "urf/Open-v0"]
+
+
+def random_free_poses(env, rng: np.random.Generator, n: int):
+    """Yield (pose, observation) for ``n`` random collision-free poses inside the boundary."""
+    xmin, ymin, xmax, ymax = env.layout.boundary
+    found = 0
+    while found < n:
+        pose = (rng.uniform(xmin, xmax), rng.uniform(ymin, ymax), rng.uniform(-np.pi, np.pi))
+        try:
+            obs, _ = env.reset(options={"pose": pose})
+        except LayoutError:
+            continue
+        found += 1
+        yield pose, obs
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(0)

@@ -1,0 +1,82 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from conftest import ARENA_IDS
+from gymnasium.utils.env_checker import check_env
+
+from pipeline.arena.layout import LayoutError
+
+
+@pytest.mark.parametrize("env_id", ARENA_IDS)
+def test_check_env_passes(env_id):
+    env = gym.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_public_contract():
+    env = gym.make("urf/Corridor-v0").unwrapped
+    assert env.observation_space.shape == (11,)
+    assert env.observation_space.dtype == np.float32
+    assert env.action_space.n == 3
+    assert len(env.sensor_angles) == 9
+    assert env.sensor_range == 1.0 and env.robot_radius == 0.1
+    assert env.layout.name == "corridor" and len(env.layout.walls) == 5
+
+
+def test_reset_places_the_robot_exactly():
+    env = gym.make("urf/Obstacles-v0").unwrapped
+    env.reset(options={"pose": (1.234, 0.5, -0.7)})
+    assert env.pose == pytest.approx((1.234, 0.5, -0.7))
+
+
+@pytest.mark.parametrize("pose", [(2.0, 1.5, 0.0), (2.0, 1.7, 1.0), (-0.5, 1.0, 0.0)])
+def test_reset_refuses_poses_in_obstacles_or_outside(pose):
+    env = gym.make("urf/Obstacles-v0").unwrapped
+    with pytest.raises(LayoutError, match="pose .* (overlaps an obstacle|outside the boundary)"):
+        env.reset(options={"pose": pose})
+
+
+def test_random_starts_come_from_the_start_region():
+    env = gym.make("urf/WallHole-v0").unwrapped
+    s = env.layout.start
+    for seed in range(20):
+        env.reset(seed=seed)
+        x, y, _ = env.pose
+        assert s.x[0] <= x <= s.x[1] and s.y[0] <= y <= s.y[1]
+
+
+def rollout(env_id, seed, steps=200):
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    trace = [obs]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        trace.append(np.append(obs, reward))
+        if terminated or truncated:
+            obs, _ = env.reset()
+    env.close()
+    return trace
+
+
+def test_same_seed_gives_identical_trajectories():
+    a, b = rollout("urf/Obstacles-v0", 7), rollout("urf/Obstacles-v0", 7)
+    c = rollout("urf/Obstacles-v0", 8)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c, strict=True))
+
+
+def test_reaching_the_light_pays_100_and_terminates():
+    env = gym.make("urf/Open-v0").unwrapped
+    lx, ly = env.layout.light
+    env.reset(options={"pose": (lx - 0.22, ly, 0.0)})
+    _, reward, terminated, truncated, info = env.step(0)
+    assert (reward, terminated, truncated, info["reached_light"]) == (100.0, True, False, True)
+
+
+def test_leaving_the_boundary_pays_minus_1_and_terminates():
+    env = gym.make("urf/Open-v0").unwrapped
+    env.reset(options={"pose": (2.0, 0.02, -np.pi / 2)})
+    _, reward, terminated, _, info = env.step(0)
+    assert (reward, terminated, info["reached_light"]) == (-1.0, True, False)

@@ -1,0 +1,107 @@
+"""The train stage end to end on a tiny budget, through Hydra."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+
+from pipeline.config import CONF_DIR
+from pipeline.io import load_npz
+from pipeline.stages.train import run
+
+TINY = [
+    "agent.total_steps=4000",
+    "arena.copies=8",
+    "eval.episodes=16",
+    "eval.trajectories=4",
+    "agent.select_every_steps=2000",
+    "agent.select_episodes=8",
+]
+
+
+def config(*overrides):
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
+def test_train_run_writes_every_artefact(tmp_path):
+    cfg = config("arena=corridor", f"out_dir={tmp_path}", *TINY)
+    metrics = run(cfg)
+    for name in (
+        "q_table.npz",
+        "metrics.json",
+        "learning_curve.csv",
+        "arena.png",
+        "trajectories.png",
+        "learning_curve.png",
+    ):
+        assert (tmp_path / name).stat().st_size > 0, name
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert saved == pytest.approx(metrics)
+    for key in (
+        "eval/success_rate",
+        "eval/mean_return",
+        "eval/mean_steps",
+        "train/steps",
+        "train/wall_s",
+        "perf/steps_per_s",
+    ):
+        assert key in saved
+    assert saved["train/steps"] == 4000 and saved["eval/episodes"] == 16
+    meta, arrays = load_npz(tmp_path / "q_table.npz")
+    assert arrays["q"].shape == (20480, 3)
+    assert meta["arena"]["name"] == "corridor"
+    assert meta["discretisation"]["dist_edges"] == [0.5, 1.0, 2.0, 3.0]
+    assert not list(tmp_path.glob(".*.tmp*")) and not list(tmp_path.glob(".q_table*"))
+
+
+def test_same_seed_same_numbers(tmp_path):
+    a = run(config(f"out_dir={tmp_path}/a", "seed=3", *TINY))
+    b = run(config(f"out_dir={tmp_path}/b", "seed=3", *TINY))
+    qa = load_npz(tmp_path / "a/q_table.npz")[1]["q"]
+    qb = load_npz(tmp_path / "b/q_table.npz")[1]["q"]
+    assert np.array_equal(qa, qb)
+    assert a["eval/mean_steps"] == b["eval/mean_steps"]
+
+
+def cli(*args, cwd):
+    return subprocess.run(
+        [sys.executable, "-m", "pipeline.stages.train", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_cli_trains_and_writes_out_dir(tmp_path):
+    out = tmp_path / "run"
+    proc = cli(
+        "arena=wall_hole", "agent=qlearning", "seed=0", f"out_dir={out}", *TINY, cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "metrics.json").is_file() and (out / ".hydra" / "config.yaml").is_file()
+
+
+def test_cli_unknown_arena_lists_the_known_ones(tmp_path):
+    proc = cli("arena=maze", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    assert proc.returncode != 0
+    assert "arena/maze" in proc.stderr and "corridor" in proc.stderr and "wall_hole" in proc.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def test_cli_bad_parameter_fails_before_training(tmp_path):
+    proc = cli("agent.gamma=1.5", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    assert proc.returncode != 0
+    assert "agent.gamma must be in [0, 1)" in proc.stderr
+    assert not (tmp_path / "x" / "metrics.json").exists()
+    assert "training obstacles" not in proc.stderr  # refused before any work
+
+
+def test_cli_invalid_layout_is_refused_with_one_line(tmp_path):
+    proc = cli("arena.light=[9.0,9.0]", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    assert proc.returncode != 0
+    assert "error: arena obstacles: light (9.0, 9.0) lies outside the boundary" in proc.stderr
