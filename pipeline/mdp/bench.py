@@ -19,7 +19,7 @@ ARENA_STATES, ARENA_ACTIONS = 20_480, 3
 def _timed(lines: list[str], label: str, fn: Callable[[], T]) -> T:
     start = time.perf_counter()
     result = fn()
-    lines.append(f"{label:<58} {time.perf_counter() - start:7.3f} s")
+    lines.append(f"{label:<64} {time.perf_counter() - start:7.3f} s")
     return result
 
 
@@ -50,6 +50,7 @@ def run_bench(
 
     Returns:
         Report lines, one per timed step plus a sanity line.
+
     """
     rng = np.random.default_rng(seed)
     lines: list[str] = []

@@ -27,6 +27,7 @@ class CheckRow:
         all_agree: Fraction of MDPs whose greedy policy agrees on every skill state.
         mean_agreement: Mean over MDPs of the fraction of agreeing skill states.
         max_q_error: Largest ``|Q_M' - Q_M|`` over all skill states and actions.
+
     """
 
     family: str
@@ -51,6 +52,7 @@ def run_check(
 
     Returns:
         Rows in the order of ``FAMILIES`` x ``RULES``.
+
     """
     rng = np.random.default_rng(seed)
     rows = []

@@ -48,6 +48,7 @@ def estimate_mdp(
 
     Raises:
         ValueError: If the arrays differ in length or hold out-of-range values.
+
     """
     s = _indices(s, "s", n_states)
     a = _indices(a, "a", n_actions)

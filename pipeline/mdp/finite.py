@@ -41,6 +41,7 @@ class FiniteMDP:
     Raises:
         ValueError: If a shape, a row sum of ``P`` (within 1e-9), a probability, a reward
             or ``gamma`` is invalid; the message names what is wrong.
+
     """
 
     P: np.ndarray | sp.csr_array
@@ -119,6 +120,7 @@ def expected_reward(mdp: FiniteMDP) -> np.ndarray:
 
     Returns:
         Float array ``[S, A]``.
+
     """
     return row_sum(multiply(mdp.p_rows, mdp.r_rows)).reshape(mdp.n_states, mdp.n_actions)
 
@@ -143,6 +145,7 @@ def q_values(mdp: FiniteMDP, tol: float = 1e-10, max_sweeps: int = 100_000) -> n
     Raises:
         ValueError: If ``tol`` is not positive.
         RuntimeError: If the criterion is not met within ``max_sweeps`` sweeps.
+
     """
     if not tol > 0:
         raise ValueError(f"tol must be positive, got {tol}")
@@ -203,6 +206,7 @@ def disjoint_union(mdps: Sequence[FiniteMDP]) -> FiniteMDP:
 
     Raises:
         ValueError: If ``mdps`` is empty or the parts differ in actions or ``gamma``.
+
     """
     if not mdps:
         raise ValueError("disjoint_union needs at least one MDP")

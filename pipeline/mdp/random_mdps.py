@@ -68,6 +68,7 @@ def random_skill_problem(
 
     Raises:
         ValueError: If a size is too small or ``family`` is unknown.
+
     """
     if family not in FAMILIES:
         raise ValueError(f"family must be one of {FAMILIES}, got {family!r}")
@@ -127,6 +128,7 @@ def random_sparse_mdp(
 
     Returns:
         A sparse :class:`FiniteMDP`.
+
     """
     n_rows = n_states * n_actions
     rows = np.repeat(np.arange(n_rows), n_successors)

@@ -46,6 +46,7 @@ def skill_mdp(mdp: FiniteMDP, skill: np.ndarray, q: np.ndarray, rule: Rule = "pa
             possible transition ``s -> s'`` with both ends in the skill and ``s`` not
             terminal (the paper's precondition); the message names the first such
             ``(s, a, s')``.
+
     """
     n_states, n_actions = mdp.n_states, mdp.n_actions
     skill = _check_skill(skill, n_states)
@@ -83,6 +84,7 @@ def greedy_agrees(q_a: np.ndarray, q_b: np.ndarray, tie_tol: float = TIE_TOL) ->
 
     Returns:
         Bool array ``[N]``.
+
     """
     q_a, q_b = np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)
     if q_a.ndim != 2 or q_a.shape != q_b.shape:
@@ -112,6 +114,7 @@ def agreement(
 
     Raises:
         ValueError: If the shapes do not match or ``states`` selects no state.
+
     """
     agrees = greedy_agrees(q_a, q_b, tie_tol)
     states = np.asarray(states)
