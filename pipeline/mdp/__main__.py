@@ -49,7 +49,9 @@ def _discount(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``python -m pipeline.mdp``."""
-    parser = _Parser(prog="python -m pipeline.mdp", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="python -m pipeline.mdp", description="eq. 3 on random MDPs, and solver timings"
+    )
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     check = commands.add_parser("check", help="agreement of M' with M on random MDPs")
     check.add_argument("--states", type=_int_at_least(MIN_STATES), default=30)
