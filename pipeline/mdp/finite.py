@@ -41,7 +41,6 @@ class FiniteMDP:
     Raises:
         ValueError: If a shape, a row sum of ``P`` (within 1e-9), a probability, a reward
             or ``gamma`` is invalid; the message names what is wrong.
-
     """
 
     P: np.ndarray | sp.csr_array
