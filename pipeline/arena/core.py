@@ -15,6 +15,8 @@ so they can start at the robot centre.
 """
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import pybullet as p
@@ -33,7 +35,8 @@ class BatchedArena:
 
     Attributes:
         pose: (K, 3) float64 ``(x, y, yaw)`` per copy, in layout coordinates.
-        pybullet_s: seconds spent inside PyBullet calls since construction (for benchmarks).
+        timings: seconds spent in PyBullet calls since construction, by kind (``move``:
+            placing the bodies, ``collision``: contact queries, ``rays``: the ray batch).
 
     """
 
@@ -52,7 +55,7 @@ class BatchedArena:
             (layout.start.y[0] + layout.start.y[1]) / 2,
         ]
         self._sensor_angles = np.asarray(robot.sensor_angles)
-        self.pybullet_s = 0.0
+        self.timings = {"move": 0.0, "collision": 0.0, "rays": 0.0}
 
     def _offsets(self, copies: int) -> np.ndarray:
         xmin, ymin, xmax, ymax = self.layout.boundary
@@ -65,23 +68,23 @@ class BatchedArena:
     def _build(self) -> None:
         c = self.client
         c.setGravity(0, 0, 0)
-        shapes = []  # (collision shape, xy, yaw) in layout coordinates
+        shapes = []  # (collision shape, xy, yaw, z of the centre) in layout coordinates
         for cyl in self.layout.cylinders:
-            shape = c.createCollisionShape(
-                p.GEOM_CYLINDER, radius=cyl.radius, height=OBSTACLE_HEIGHT
-            )
-            shapes.append((shape, cyl.centre, 0.0))
+            # A round obstacle is a sphere centred in the robots' plane: cut by that plane it
+            # is exactly the circle, contacts with the robot's sphere are analytic, and rays
+            # against it cost ~3x less than against a btCylinderShape (same ~1 mm accuracy).
+            shape = c.createCollisionShape(p.GEOM_SPHERE, radius=cyl.radius)
+            shapes.append((shape, cyl.centre, 0.0, self.z))
         for wall in self.layout.walls:
             half = [wall.length / 2, wall.thickness / 2, OBSTACLE_HEIGHT / 2]
-            shapes.append(
-                (c.createCollisionShape(p.GEOM_BOX, halfExtents=half), wall.centre, wall.yaw)
-            )
+            box = c.createCollisionShape(p.GEOM_BOX, halfExtents=half)
+            shapes.append((box, wall.centre, wall.yaw, OBSTACLE_HEIGHT / 2))
         for off in self.offsets:
-            for shape, xy, yaw in shapes:
+            for shape, xy, yaw, z in shapes:
                 body = c.createMultiBody(
                     baseMass=0,
                     baseCollisionShapeIndex=shape,
-                    basePosition=[xy[0] + off[0], xy[1] + off[1], OBSTACLE_HEIGHT / 2],
+                    basePosition=[xy[0] + off[0], xy[1] + off[1], z],
                     baseOrientation=c.getQuaternionFromEuler([0, 0, yaw]),
                     useMaximalCoordinates=True,
                 )
@@ -106,18 +109,26 @@ class BatchedArena:
         for _ in range(30):  # settle the broadphase so that ray tests run at full speed
             c.performCollisionDetection()
 
+    @contextmanager
+    def _timed(self, kind: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        yield
+        self.timings[kind] += time.perf_counter() - t0
+
     def _move_bodies(self, idx: np.ndarray, xy: np.ndarray) -> None:
         reset = self.client.resetBasePositionAndOrientation
         world = xy + self.offsets[idx]
-        for body, (x, y) in zip(self.bodies[idx].tolist(), world.tolist(), strict=True):
-            reset(body, (x, y, self.z), _IDENTITY)
+        with self._timed("move"):
+            for body, (x, y) in zip(self.bodies[idx].tolist(), world.tolist(), strict=True):
+                reset(body, (x, y, self.z), _IDENTITY)
 
     def _overlapping(self, idx: np.ndarray) -> np.ndarray:
         """Bool mask over ``idx``: which robots now overlap an obstacle (PyBullet contacts)."""
-        c = self.client
-        c.performCollisionDetection()
+        with self._timed("collision"):
+            self.client.performCollisionDetection()
+            contacts = self.client.getContactPoints()
         hit = np.zeros(self.copies, dtype=bool)
-        for contact in c.getContactPoints():
+        for contact in contacts:
             if contact[8] < 0.0:  # contactDistance < 0: penetration
                 for body in (contact[1], contact[2]):
                     k = self._copy_of_body.get(body)
@@ -144,7 +155,6 @@ class BatchedArena:
 
     def step(self, actions: np.ndarray) -> np.ndarray:
         """Apply one action per copy; returns the bool mask of robots whose move was blocked."""
-        t0 = time.perf_counter()
         everyone = np.arange(self.copies)
         proposed = propose_moves(self.pose, np.asarray(actions), self.robot)
         self._move_bodies(everyone, proposed[:, :2])
@@ -153,7 +163,6 @@ class BatchedArena:
             proposed[blocked, :2] = self.pose[blocked, :2]
             self._move_bodies(everyone[blocked], proposed[blocked, :2])
         self.pose = proposed
-        self.pybullet_s += time.perf_counter() - t0
         return blocked
 
     def proximity(self, idx: np.ndarray | None = None) -> np.ndarray:
@@ -173,14 +182,12 @@ class BatchedArena:
         target = origin.copy()
         target[:, 0] += reach * np.cos(angles).ravel()
         target[:, 1] += reach * np.sin(angles).ravel()
-        t0 = time.perf_counter()
-        hits = self.client.rayTestBatch(
-            origin, target, numThreads=self.num_threads, collisionFilterMask=OBSTACLE_GROUP
-        )
-        self.pybullet_s += time.perf_counter() - t0
-        fraction = np.fromiter((h[2] for h in hits), dtype=np.float64, count=len(hits))
-        missed = np.fromiter((h[0] < 0 for h in hits), dtype=bool, count=len(hits))
-        dist = np.where(missed, self.robot.sensor_range, np.maximum(fraction * reach - r, 0.0))
+        with self._timed("rays"):
+            hits = self.client.rayTestBatch(
+                origin, target, numThreads=self.num_threads, collisionFilterMask=OBSTACLE_GROUP
+            )
+        body, _, fraction = (np.array(column) for column in list(zip(*hits, strict=True))[:3])
+        dist = np.where(body < 0, self.robot.sensor_range, np.maximum(fraction * reach - r, 0.0))
         return dist.reshape(len(idx), -1)
 
     def observe(self, idx: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -94,6 +94,7 @@ def make_arena_batch(
     copies: int | None = None,
     robot: Mapping[str, Any] | None = None,
     rf: Mapping[str, Any] | None = None,
+    num_threads: int = 0,
 ) -> ArenaBatch:
     """Build an :class:`ArenaBatch` from config mappings (defaults: ``conf/`` files).
 
@@ -102,6 +103,7 @@ def make_arena_batch(
         copies: K; default ``arena.copies``.
         robot: a ``conf/robot`` mapping; default ``conf/robot/default.yaml``.
         rf: a ``conf/rf`` mapping; default ``conf/rf/universal.yaml``.
+        num_threads: threads of PyBullet's ray batch (0: all cores, 1: this one).
 
     """
     spec = load_group("arena", arena) if isinstance(arena, str) else arena
@@ -111,4 +113,4 @@ def make_arena_batch(
         float(rf_spec["k_min"]), float(rf_spec["k_max"]), int(rf_spec["max_steps"])
     )
     k = int(copies if copies is not None else spec.get("copies", 1))
-    return ArenaBatch(load_layout(spec), robot_spec, universal, k)
+    return ArenaBatch(load_layout(spec), robot_spec, universal, k, num_threads=num_threads)

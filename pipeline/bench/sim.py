@@ -1,0 +1,115 @@
+"""Simulator throughput: robot-steps/s of the batched core for several K.
+
+For each K the benchmark runs random actions and then tabular Q-learning (the real
+learner, policy selection off) for about ``seconds`` each, and splits the wall time into
+PyBullet calls (placing bodies, contact queries, the ray batch) and everything else
+(our numpy and Python).
+"""
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.agents.discretise import Discretiser
+from pipeline.agents.tabular import QLearningConfig, train_qlearning
+from pipeline.arena.episodes import ArenaBatch, make_arena_batch
+from pipeline.config import load_group
+
+
+@dataclass
+class SimResult:
+    """One measured configuration."""
+
+    k: int
+    mode: str
+    steps: int
+    wall_s: float
+    timings: dict[str, float]
+
+    @property
+    def steps_per_s(self) -> float:
+        """Robot-steps per second."""
+        return self.steps / self.wall_s
+
+    @property
+    def pybullet_share(self) -> float:
+        """Fraction of the wall time spent inside PyBullet calls."""
+        return sum(self.timings.values()) / self.wall_s
+
+
+def _ticks(k: int, seconds: float, rate_guess: float) -> int:
+    return max(20, int(seconds * rate_guess / k))
+
+
+def run_random(batch: ArenaBatch, ticks: int, rng: np.random.Generator) -> int:
+    """Random actions for ``ticks`` ticks (episodes restart as they end); robot-steps done."""
+    k = batch.copies
+    batch.reset(np.arange(k), batch.sample_starts(rng, k))
+    for _ in range(ticks):
+        out = batch.step(rng.integers(0, batch.robot.n_actions, k))
+        done = np.flatnonzero(out.terminated | out.truncated)
+        if len(done):
+            batch.reset(done, batch.sample_starts(rng, len(done)))
+    return ticks * k
+
+
+def run_qlearning(batch: ArenaBatch, ticks: int, rng: np.random.Generator) -> int:
+    """The tabular learner for ``ticks`` ticks; robot-steps done."""
+    agent = {
+        **load_group("agent", "qlearning"),
+        "total_steps": ticks * batch.copies,
+        "select_episodes": 0,
+        "progress_every_s": 1e9,
+    }
+    disc = Discretiser(
+        tuple(agent["dist_edges"]), agent["angle_bins"], agent["near"], batch.robot.n_sensors
+    )
+    return train_qlearning(batch, disc, QLearningConfig.from_dict(agent), rng).steps
+
+
+def measure(arena: str, k: int, mode: str, seconds: float, num_threads: int) -> SimResult:
+    """Build a K-copy batch and time one mode (``random`` or ``qlearning``) on it."""
+    batch = make_arena_batch(arena, copies=k, num_threads=num_threads)
+    rng = np.random.default_rng(0)
+    run = run_random if mode == "random" else run_qlearning
+    run(batch, 5, rng)  # warm-up
+    batch.core.timings = dict.fromkeys(batch.core.timings, 0.0)
+    t0 = time.perf_counter()
+    steps = run(batch, _ticks(k, seconds, 30000 if k > 1 else 5000), rng)
+    wall = time.perf_counter() - t0
+    result = SimResult(k, mode, steps, wall, dict(batch.core.timings))
+    batch.close()
+    return result
+
+
+def report(results: list[SimResult]) -> str:
+    """A Markdown table: steps/s, ratio to K=1 of the same mode, and the time split."""
+    base = {r.mode: r.steps_per_s for r in results if r.k == 1}
+    lines = [
+        "| K | mode | robot-steps/s | x K=1 | PyBullet share (move / collision / rays) "
+        "| own Python+numpy |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        split = " / ".join(
+            f"{r.timings[key] / r.wall_s:.0%}" for key in ("move", "collision", "rays")
+        )
+        ratio = r.steps_per_s / base[r.mode] if r.mode in base else float("nan")
+        lines.append(
+            f"| {r.k} | {r.mode} | {r.steps_per_s:,.0f} | {ratio:.1f}x | "
+            f"{r.pybullet_share:.0%} ({split}) | {1 - r.pybullet_share:.0%} |"
+        )
+    return "\n".join(lines)
+
+
+def main(arena: str, ks: list[int], seconds: float, num_threads: int) -> None:
+    """Measure every K in both modes and print the table."""
+    results = []
+    for k in ks:
+        for mode in ("random", "qlearning"):
+            r = measure(arena, k, mode, seconds, num_threads)
+            print(f"  K={k:<4d} {mode:<9s} {r.steps_per_s:>9,.0f} robot-steps/s", flush=True)
+            results.append(r)
+    print(f"\narena {arena}, ray threads {num_threads} (0 = all cores)\n")
+    print(report(results))
