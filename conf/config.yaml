@@ -5,6 +5,7 @@ defaults:
   - agent: qlearning
   - robot: default
   - rf: universal
+  - parallel: single
   - _self_
 
 seed: 0                      # drives training starts, exploration and Ray workers

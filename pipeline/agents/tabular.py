@@ -92,76 +92,135 @@ class Selector:
         return score
 
 
-def train_qlearning(
-    batch: ArenaBatch, disc: Discretiser, cfg: QLearningConfig, rng: np.random.Generator
+@dataclass
+class Rollout:
+    """Transitions of ``T`` ticks of ``K`` copies (arrays ``(T, K)``) and finished episodes."""
+
+    s: np.ndarray
+    a: np.ndarray
+    r: np.ndarray
+    s_next: np.ndarray
+    terminal: np.ndarray
+    returns: list[float]
+    successes: list[bool]
+
+
+class Collector:
+    """Acts epsilon-greedily with a given Q in one :class:`ArenaBatch` and records transitions.
+
+    It owns the episodes: their states, returns and restarts (from ``rng``).
+    """
+
+    def __init__(self, batch: ArenaBatch, disc: Discretiser, rng: np.random.Generator):
+        self.batch, self.disc, self.rng = batch, disc, rng
+        self.restart()
+
+    def restart(self) -> None:
+        """Abandon the running episodes and start new ones in every copy."""
+        k = self.batch.copies
+        self.s = self.disc(self.batch.reset(np.arange(k), self.batch.sample_starts(self.rng, k)))
+        self.ep_return = np.zeros(k)
+
+    def collect(self, q: np.ndarray, epsilon: float, ticks: int) -> Rollout:
+        """Run ``ticks`` ticks acting on ``q`` (not updated here)."""
+        batch, disc = self.batch, self.disc
+        shape = (ticks, batch.copies)
+        ro = Rollout(
+            np.empty(shape, np.int64),
+            np.empty(shape, np.int64),
+            np.empty(shape),
+            np.empty(shape, np.int64),
+            np.empty(shape, bool),
+            [],
+            [],
+        )
+        for t in range(ticks):
+            a = epsilon_greedy(q[self.s], epsilon, self.rng)
+            out = batch.step(a)
+            s_next = disc(out.obs)
+            ro.s[t], ro.a[t], ro.r[t], ro.s_next[t], ro.terminal[t] = (
+                self.s,
+                a,
+                out.reward,
+                s_next,
+                out.terminated,
+            )
+            self.ep_return += out.reward
+            done = np.flatnonzero(out.terminated | out.truncated)
+            if len(done):
+                ro.returns.extend(self.ep_return[done].tolist())
+                ro.successes.extend(out.reached[done].tolist())
+                self.ep_return[done] = 0.0
+                starts = batch.sample_starts(self.rng, len(done))
+                s_next = s_next.copy()
+                s_next[done] = disc(batch.reset(done, starts)[done])
+            self.s = s_next
+        return ro
+
+
+class LocalPool:
+    """One in-process collector; its batch also serves the policy selection."""
+
+    def __init__(self, collector: Collector):
+        self.collector = collector
+        self.copies = collector.batch.copies
+
+    def collect(self, q: np.ndarray, epsilon: float, ticks: int) -> list[Rollout]:
+        """One round of experience."""
+        return [self.collector.collect(q, epsilon, ticks)]
+
+    def after_validation(self) -> None:
+        """The validation episodes took over the copies: start fresh training episodes."""
+        self.collector.restart()
+
+
+def learn(
+    pool: Any,
+    disc: Discretiser,
+    n_actions: int,
+    cfg: QLearningConfig,
+    selector: Selector,
+    round_ticks: int = 1,
 ) -> TrainResult:
-    """Q-learning for ``cfg.total_steps`` robot-steps (rounded up to whole ticks of K)."""
-    k = batch.copies
-    q = np.full((disc.n_states, batch.robot.n_actions), cfg.q_init, dtype=np.float64)
-    s = disc(batch.reset(np.arange(k), batch.sample_starts(rng, k)))
+    """Q-learning from the rounds of experience of ``pool`` (``pool.copies`` copies in all).
+
+    Each round, every collector acts ``round_ticks`` ticks on the current Q; the learner
+    then applies the round tick by tick, the transitions of all collectors at one tick in
+    one :func:`q_update`. With one in-process collector and ``round_ticks=1`` this is
+    plain online Q-learning over K copies.
+    """
+    k = pool.copies
+    q = np.full((disc.n_states, n_actions), cfg.q_init, dtype=np.float64)
     ticks = -(-cfg.total_steps // k)
-    ep_return = np.zeros(k)
-    finished_returns: list[float] = []
-    finished_success: list[bool] = []
     result = TrainResult(q)
-    selector = Selector(batch, disc, batch.sample_starts(rng, cfg.select_episodes))
-    start = last_log_t = last_print = time.perf_counter()
-    last_log_step = last_select = 0
+    curve = Curve(cfg, ticks * k)
     greedy_success = float("nan")
-    for tick in range(ticks):
-        frac = tick / ticks
-        eps = linear_schedule(cfg.epsilon_start, cfg.epsilon_end, frac)
-        alpha = linear_schedule(cfg.alpha_start, cfg.alpha_end, frac)
-        a = epsilon_greedy(q[s], eps, rng)
-        out = batch.step(a)
-        s_next = disc(out.obs)
-        q_update(q, s, a, out.reward, s_next, out.terminated, alpha, cfg.gamma)
-        ep_return += out.reward
-        done = np.flatnonzero(out.terminated | out.truncated)
-        if len(done):
-            finished_returns.extend(ep_return[done].tolist())
-            finished_success.extend(out.reached[done].tolist())
-            ep_return[done] = 0.0
-            s_next[done] = disc(batch.reset(done, batch.sample_starts(rng, len(done)))[done])
-        s = s_next
-        steps = (tick + 1) * k
-        if cfg.select_episodes and (
-            steps - last_select >= cfg.select_every_steps or tick == ticks - 1
-        ):
+    last_select = 0
+    for first in range(0, ticks, round_ticks):
+        n = min(round_ticks, ticks - first)
+        eps = linear_schedule(cfg.epsilon_start, cfg.epsilon_end, first / ticks)
+        rollouts = pool.collect(q, eps, n)
+        for t in range(n):
+            alpha = linear_schedule(cfg.alpha_start, cfg.alpha_end, (first + t) / ticks)
+            q_update(
+                q,
+                *(
+                    np.concatenate([getattr(ro, f)[t] for ro in rollouts])
+                    for f in ("s", "a", "r", "s_next", "terminal")
+                ),
+                alpha,
+                cfg.gamma,
+            )
+        for ro in rollouts:
+            curve.episodes(ro.returns, ro.successes)
+        steps = (first + n) * k
+        last = first + n == ticks
+        if cfg.select_episodes and (steps - last_select >= cfg.select_every_steps or last):
             last_select = steps
             greedy_success = selector.offer(q, steps)
-            # the validation episodes took over the copies: start fresh training episodes
-            s = disc(batch.reset(np.arange(k), batch.sample_starts(rng, k)))
-            ep_return[:] = 0.0
-        if steps - last_log_step >= cfg.log_every_steps or tick == ticks - 1:
-            now = time.perf_counter()
-            point = {
-                "step": float(steps),
-                "train/return": float(np.mean(finished_returns)) if finished_returns else 0.0,
-                "train/success_rate": float(np.mean(finished_success)) if finished_success else 0.0,
-                "train/episodes": float(len(finished_returns)),
-                "train/greedy_success_rate": greedy_success,
-                "train/epsilon": eps,
-                "train/alpha": alpha,
-                "perf/steps_per_s": (steps - last_log_step) / max(now - last_log_t, 1e-9),
-            }
-            result.history.append(point)
-            finished_returns, finished_success = [], []
-            last_log_step, last_log_t = steps, now
-            if now - last_print >= cfg.progress_every_s or tick == ticks - 1:
-                last_print = now
-                log.info(
-                    "step %d/%d  %.0f steps/s  success %.2f  greedy %.2f  return %.1f  eps %.3f",
-                    steps,
-                    ticks * k,
-                    point["perf/steps_per_s"],
-                    point["train/success_rate"],
-                    greedy_success,
-                    point["train/return"],
-                    eps,
-                )
-    result.steps = ticks * k
-    result.wall_s = time.perf_counter() - start
+            pool.after_validation()
+        curve.point(steps, eps, alpha, greedy_success, force=last)
+    result.history, result.steps, result.wall_s = curve.history, ticks * k, curve.elapsed()
     if selector.best_q is not None:
         result.q, result.selected_step = selector.best_q, selector.best_step
         result.selection = selector.scores
@@ -173,6 +232,71 @@ def train_qlearning(
     else:
         result.selected_step = result.steps
     return result
+
+
+class Curve:
+    """The learning curve: one point per ``log_every_steps``, a progress line now and then."""
+
+    def __init__(self, cfg: QLearningConfig, total: int):
+        self.cfg, self.total = cfg, total
+        self.history: list[dict[str, float]] = []
+        self.returns: list[float] = []
+        self.successes: list[bool] = []
+        self.start = self.last_t = self.last_print = time.perf_counter()
+        self.last_step = 0
+
+    def elapsed(self) -> float:
+        """Seconds since the start."""
+        return time.perf_counter() - self.start
+
+    def episodes(self, returns: list[float], successes: list[bool]) -> None:
+        """Note finished training episodes."""
+        self.returns.extend(returns)
+        self.successes.extend(successes)
+
+    def point(self, steps: int, eps: float, alpha: float, greedy: float, force: bool) -> None:
+        """Add a curve point if one is due (or ``force``)."""
+        if steps - self.last_step < self.cfg.log_every_steps and not force:
+            return
+        now = time.perf_counter()
+        point = {
+            "step": float(steps),
+            "train/return": float(np.mean(self.returns)) if self.returns else 0.0,
+            "train/success_rate": float(np.mean(self.successes)) if self.successes else 0.0,
+            "train/episodes": float(len(self.returns)),
+            "train/greedy_success_rate": greedy,
+            "train/epsilon": eps,
+            "train/alpha": alpha,
+            "perf/steps_per_s": (steps - self.last_step) / max(now - self.last_t, 1e-9),
+        }
+        self.history.append(point)
+        self.returns, self.successes = [], []
+        self.last_step, self.last_t = steps, now
+        if now - self.last_print >= self.cfg.progress_every_s or force:
+            self.last_print = now
+            log.info(
+                "step %d/%d  %.0f steps/s  success %.2f  greedy %.2f  return %.1f  eps %.3f",
+                steps,
+                self.total,
+                point["perf/steps_per_s"],
+                point["train/success_rate"],
+                greedy,
+                point["train/return"],
+                eps,
+            )
+
+
+def train_qlearning(
+    batch: ArenaBatch, disc: Discretiser, cfg: QLearningConfig, rng: np.random.Generator
+) -> TrainResult:
+    """Online Q-learning in one process for ``cfg.total_steps`` robot-steps (whole ticks of K).
+
+    The validation starts for policy selection are drawn first from ``rng``, then the
+    training starts.
+    """
+    selector = Selector(batch, disc, batch.sample_starts(rng, cfg.select_episodes))
+    pool = LocalPool(Collector(batch, disc, rng))
+    return learn(pool, disc, batch.robot.n_actions, cfg, selector)
 
 
 def greedy_policy(q: np.ndarray, disc: Discretiser):

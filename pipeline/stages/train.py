@@ -16,7 +16,13 @@ from omegaconf import DictConfig, OmegaConf
 
 from pipeline.agents.discretise import Discretiser
 from pipeline.agents.evaluate import Evaluation, evaluate
-from pipeline.agents.tabular import QLearningConfig, greedy_policy, train_qlearning
+from pipeline.agents.tabular import (
+    QLearningConfig,
+    Selector,
+    greedy_policy,
+    learn,
+    train_qlearning,
+)
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.io import save_csv, save_figure, save_json, save_npz
 from pipeline.plots import arena_figure, learning_curve_figure, trajectories_figure
@@ -36,7 +42,12 @@ def build(cfg: DictConfig) -> tuple[ArenaBatch, Discretiser, QLearningConfig]:
             f"agent {cfg.agent.name!r} is not supported by this stage yet; use agent=qlearning"
         )
     agent = QLearningConfig.from_dict(cfg.agent)
-    batch = make_arena_batch(container(cfg.arena), robot=container(cfg.robot), rf=container(cfg.rf))
+    batch = make_arena_batch(
+        container(cfg.arena),
+        robot=container(cfg.robot),
+        rf=container(cfg.rf),
+        num_threads=int(cfg.parallel.ray_threads),
+    )
     disc = Discretiser(
         tuple(cfg.agent.dist_edges),
         int(cfg.agent.angle_bins),
@@ -74,6 +85,32 @@ def write_figures(out: Path, batch: ArenaBatch, ev: Evaluation, title: str) -> N
     )
 
 
+def train(cfg: DictConfig, batch: ArenaBatch, disc: Discretiser, agent: QLearningConfig):
+    """Q-learning in this process (``parallel.workers=0``) or fed by Ray arena workers."""
+    rng = np.random.default_rng(cfg.seed)
+    if cfg.parallel.workers == 0:
+        return train_qlearning(batch, disc, agent, rng)
+    from pipeline.parallel import RayPool, ray_session
+
+    with ray_session(container(cfg.parallel)):
+        selector = Selector(batch, disc, batch.sample_starts(rng, agent.select_episodes))
+        pool = RayPool(
+            container(cfg.arena),
+            container(cfg.robot),
+            container(cfg.rf),
+            disc,
+            int(cfg.seed),
+            container(cfg.parallel),
+        )
+        try:
+            log.info("%d Ray arena workers x %d copies", len(pool.actors), batch.copies)
+            return learn(
+                pool, disc, batch.robot.n_actions, agent, selector, int(cfg.parallel.round_ticks)
+            )
+        finally:
+            pool.close()
+
+
 def run(cfg: DictConfig) -> dict[str, float]:
     """Train, evaluate and write every artefact of one run; returns its metrics."""
     batch, disc, agent = build(cfg)
@@ -87,7 +124,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         disc.n_states,
     )
     try:
-        result = train_qlearning(batch, disc, agent, np.random.default_rng(cfg.seed))
+        result = train(cfg, batch, disc, agent)
         t0 = time.perf_counter()
         ev = evaluate(
             batch,
