@@ -1,0 +1,7 @@
+# MLflow tracking (pipeline/tracking.py, docs/tracking.md): one run per training job.
+# Default: a SQLite file in the directory you run from (the repository root), artefacts
+# beside it in mlruns/; nothing to start. A server instead: tracking.uri=http://127.0.0.1:5000
+enabled: true
+uri: sqlite:///mlflow.db
+experiment: ${oc.select:study.name,urf-study}   # the study's name once there is one
+sweep_id: null          # runs sharing it are grouped under one parent; null: the Hydra sweep dir
