@@ -32,6 +32,7 @@ import json
 import logging
 import math
 import os
+import re
 import subprocess
 import time
 import urllib.error
@@ -347,11 +348,11 @@ def _limit_http_retries() -> None:
 
 @contextmanager
 def _init_lock(uri: str) -> Iterator[None]:
-    """Serialise first use of a SQLite store across processes.
+    """Serialise opening a SQLite store (and finding or creating a sweep parent) across jobs.
 
     MLflow creates the tables of a new database on first use; two jobs of a parallel sweep
     doing it at once corrupt the migration. An exclusive ``flock`` on the database file
-    (which SQLite's own ``fcntl`` locks ignore) makes the others wait.
+    (which SQLite's own ``fcntl`` locks ignore) makes the others wait. Nothing for a server.
     """
     if not uri.startswith("sqlite:///"):
         yield
@@ -369,8 +370,8 @@ def _init_lock(uri: str) -> Iterator[None]:
 def _experiment_id(client: Any, name: str, uri: str) -> str:
     """The id of experiment ``name``, created if missing (race-tolerant).
 
-    A new experiment in a SQLite store keeps its artefacts beside the database in
-    ``mlruns/`` (the server decides for a server).
+    A new experiment in a SQLite store keeps its artefacts beside the database, in
+    ``mlruns/<experiment>/<run id>/artifacts`` (a server decides for itself).
     """
     from mlflow.exceptions import MlflowException
 
@@ -378,7 +379,8 @@ def _experiment_id(client: Any, name: str, uri: str) -> str:
     if exp is None:
         location = None
         if uri.startswith("sqlite:///"):
-            location = (_sqlite_path(uri).parent / "mlruns").as_uri()
+            folder = re.sub(r"[^\w.-]+", "_", name)
+            location = (_sqlite_path(uri).parent / "mlruns" / folder).as_uri()
         try:
             return client.create_experiment(name, artifact_location=location)
         except MlflowException:  # created meanwhile by another job
@@ -496,15 +498,15 @@ def tracked_run(
     plain = _plain(config)
     all_tags = _base_tags(plain, tags or {})
     sweep_id = s.sweep_id or all_tags.get("sweep_id")
-    client = MlflowClient(tracking_uri=uri)
-    with _init_lock(uri):
+    with _init_lock(uri):  # the client creates the store (and a new database's tables)
+        client = MlflowClient(tracking_uri=uri)
         exp_id = _experiment_id(client, s.experiment, uri)
-    parent = mine = ""
-    if sweep_id:
-        all_tags["sweep_id"] = sweep_id
-        shared = {k: all_tags[k] for k in ("git_commit", "mlflow.user") if k in all_tags}
-        parent, mine = _parent_run(client, exp_id, sweep_id, shared)
-        all_tags["mlflow.parentRunId"] = parent
+        parent = mine = ""
+        if sweep_id:
+            all_tags["sweep_id"] = sweep_id
+            shared = {k: all_tags[k] for k in ("git_commit", "mlflow.user") if k in all_tags}
+            parent, mine = _parent_run(client, exp_id, sweep_id, shared)
+            all_tags["mlflow.parentRunId"] = parent
     if run_name is None and {"arena", "agent", "seed"} <= all_tags.keys():
         run_name = f"{all_tags['arena']}-{all_tags['agent']}-seed{all_tags['seed']}"
     run_id = client.create_run(exp_id, tags=all_tags, run_name=run_name).info.run_id

@@ -1,0 +1,426 @@
+"""pipeline.tracking against real MLflow: a temporary SQLite store and a real server."""
+
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import textwrap
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from pipeline.config import CONF_DIR, load_group
+from pipeline.tracking import (
+    CONFIG_ARTIFACT,
+    MAX_PARAM_VAL_LENGTH,
+    TRUNCATED,
+    check_tracking,
+    flatten_config,
+    tracked_run,
+)
+
+REPO = Path(__file__).resolve().parents[1]
+HISTORY_KEYS = (
+    "train/return",
+    "train/success_rate",
+    "train/greedy_success_rate",
+    "train/episodes",
+    "train/epsilon",
+    "train/alpha",
+    "perf/steps_per_s",
+)
+N_POINTS = 200
+OUTPUTS = (
+    "q_table.npz",
+    "metrics.json",
+    "learning_curve.csv",
+    "arena.png",
+    "trajectories.png",
+    "learning_curve.png",
+    ".hydra/config.yaml",
+)
+
+
+def client(uri):
+    from mlflow.tracking import MlflowClient
+
+    return MlflowClient(tracking_uri=uri)
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def project_config(*overrides):
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
+def local(uri, experiment, **extra):
+    """The ``local`` tracking group, resolved, pointed at ``uri``."""
+    node = OmegaConf.create(load_group("tracking", "local"))
+    return {**OmegaConf.to_container(node, resolve=True), "uri": uri, "experiment": experiment}
+
+
+def subprocess_env():
+    return {**os.environ, "PYTHONPATH": str(REPO)}
+
+
+@pytest.fixture(scope="module")
+def template_db(tmp_path_factory):
+    """An empty MLflow database with its tables (creating them takes seconds): copy it."""
+    path = tmp_path_factory.mktemp("template") / "mlflow.db"
+    client(f"sqlite:///{path}")
+    return path
+
+
+@pytest.fixture(scope="module")
+def store(template_db, tmp_path_factory):
+    """One SQLite store for the in-process tests."""
+    path = tmp_path_factory.mktemp("store") / "mlflow.db"
+    shutil.copy(template_db, path)
+    return f"sqlite:///{path}"
+
+
+@pytest.fixture
+def tracking(store, request):
+    return local(store, re.sub(r"\W+", "-", request.node.name))
+
+
+@pytest.fixture
+def out_dir(tmp_path):
+    """What the train stage writes, with a learning curve of N_POINTS rows."""
+    out = tmp_path / "out"
+    (out / ".hydra").mkdir(parents=True)
+    rows = ["step," + ",".join(HISTORY_KEYS)]
+    for i in range(1, N_POINTS + 1):
+        greedy = "nan" if i < 5 else f"{i / N_POINTS}"  # before the first policy selection
+        rows.append(f"{i * 1000},{-1 + i / 100},{i / N_POINTS},{greedy},{i},0.1,0.2,{5000 + i}")
+    (out / "learning_curve.csv").write_text("\n".join(rows) + "\n")
+    metrics = {"eval/success_rate": 0.75, "eval/mean_steps": 41.5, "train/steps": 200000.0}
+    (out / "metrics.json").write_text(json.dumps({**metrics, "perf/steps_per_s": 4321.0}))
+    for name in ("q_table.npz", "arena.png", "trajectories.png", "learning_curve.png"):
+        (out / name).write_bytes(os.urandom(256))
+    (out / ".hydra/config.yaml").write_text("seed: 0\n")
+    return out
+
+
+def test_config_group_files():
+    on = OmegaConf.to_container(OmegaConf.create(load_group("tracking", "local")), resolve=True)
+    off = OmegaConf.to_container(OmegaConf.create(load_group("tracking", "off")), resolve=True)
+    assert on == {
+        "enabled": True,
+        "uri": "sqlite:///mlflow.db",
+        "experiment": "urf-study",
+        "sweep_id": None,
+    }
+    assert off["enabled"] is False and off.keys() == on.keys()
+    study = OmegaConf.create({"study": {"name": "s1"}, "tracking": load_group("tracking", "local")})
+    assert study.tracking.experiment == "s1"
+
+
+def test_flatten_config_dotted_keys_lists_and_truncation():
+    cfg = project_config("arena=obstacles")
+    params = flatten_config(cfg)
+    assert params["arena.name"] == "obstacles"
+    assert params["agent.alpha_start"] == "0.2"
+    assert params["arena.start.x"] == "[0.4, 3.6]"
+    assert json.loads(params["arena.cylinders"])[0] == {"centre": [0.9, 1.5], "radius": 0.25}
+    assert params["arena.walls"] == "[]" and params["seed"] == "0"
+    assert "eval.episodes" in params
+    long = flatten_config({"a": {"b": list(range(5000))}, "tracking": {"uri": "x"}})
+    assert len(long["a.b"]) == MAX_PARAM_VAL_LENGTH and long["a.b"].endswith(TRUNCATED)
+    assert list(long) == ["a.b"]
+
+
+def test_run_logs_params_tags_history_metrics_and_artifacts(tracking, out_dir):
+    cfg = project_config("arena=corridor", "seed=3", f"out_dir={out_dir}")
+    with tracked_run(tracking, cfg, tags={"study": "t"}) as tracker:
+        tracker.log_outputs(out_dir)
+    c = client(tracking["uri"])
+    run = c.get_run(tracker.run_id)
+    assert run.info.status == "FINISHED"
+    assert run.info.run_name == "corridor-qlearning-seed3"
+    exp = c.get_experiment(run.info.experiment_id)
+    assert exp.name == tracking["experiment"]
+    p, tags = run.data.params, run.data.tags
+    assert p["arena.name"] == "corridor" and p["agent.alpha_start"] == "0.2"
+    assert p["arena.cylinders"] == "[]" and json.loads(p["arena.walls"])[0]["thickness"] == 0.1
+    assert not [k for k in p if k.startswith("tracking")]
+    assert (tags["arena"], tags["agent"], tags["seed"], tags["study"]) == (
+        "corridor",
+        "qlearning",
+        "3",
+        "t",
+    )
+    assert tags["out_dir"] == str(out_dir)
+    assert "sweep_id" not in tags and "mlflow.parentRunId" not in tags
+    commit = tags["git_commit"]
+    assert re.fullmatch(r"[0-9a-f]{40}", commit)
+    kind = subprocess.run(["git", "cat-file", "-t", commit], cwd=REPO, capture_output=True)
+    assert kind.stdout.strip() == b"commit"
+    # metric histories, with their steps; NaN points are left out
+    ret = c.get_metric_history(tracker.run_id, "train/return")
+    assert sorted(m.step for m in ret) == [i * 1000 for i in range(1, N_POINTS + 1)]
+    assert {m.step: m.value for m in ret}[2000] == pytest.approx(-0.98)
+    greedy = c.get_metric_history(tracker.run_id, "train/greedy_success_rate")
+    assert min(m.step for m in greedy) == 5000 and len(greedy) == N_POINTS - 4
+    for key in HISTORY_KEYS:
+        assert key in run.data.metrics
+    # final metrics at the last step; the overall steps/s is the latest value
+    final = c.get_metric_history(tracker.run_id, "eval/success_rate")
+    assert [(m.step, m.value) for m in final] == [(N_POINTS * 1000, 0.75)]
+    assert run.data.metrics["perf/steps_per_s"] == 4321.0
+    # every output file, the .hydra folder included, and the resolved config
+    local_dir = Path(c.download_artifacts(tracker.run_id, "", str(out_dir.parent / "dl")))
+    for name in OUTPUTS:
+        assert (local_dir / name).read_bytes() == (out_dir / name).read_bytes(), name
+    resolved = OmegaConf.load(local_dir / CONFIG_ARTIFACT)
+    assert resolved.out_dir == str(out_dir) and resolved.arena.name == "corridor"
+    assert "mlruns" in run.info.artifact_uri  # beside the database
+
+
+def test_failing_job_ends_failed_and_reraises(tracking):
+    with pytest.raises(RuntimeError, match="boom"), tracked_run(tracking, {"seed": 1}) as tracker:
+        tracker.log_metrics({"train/return": 1.0}, step=10)
+        raise RuntimeError("boom")
+    run = client(tracking["uri"]).get_run(tracker.run_id)
+    assert run.info.status == "FAILED"
+    assert run.data.tags["error"] == "RuntimeError: boom"
+    assert run.data.metrics == {"train/return": 1.0}
+
+
+def parents(c, exp_id, sweep_id):
+    return c.search_runs(
+        [exp_id], filter_string=f"tags.sweep_id = '{sweep_id}' and tags.is_parent = 'true'"
+    )
+
+
+def test_runs_of_a_sweep_share_one_parent(tracking):
+    tracking = {**tracking, "sweep_id": "sweep-a"}
+    ids = []
+    for seed in (0, 1):
+        with tracked_run(tracking, {"seed": seed, "agent": {"name": "qlearning"}}) as tracker:
+            tracker.log_metrics({"eval/success_rate": 0.5 + seed / 4})
+        ids.append(tracker.run_id)
+    c = client(tracking["uri"])
+    runs = [c.get_run(i) for i in ids]
+    (parent,) = parents(c, runs[0].info.experiment_id, "sweep-a")
+    assert parent.data.tags["mlflow.runName"] == "sweep sweep-a"
+    assert parent.info.status == "FINISHED"
+    for run in runs:
+        assert run.data.tags["mlflow.parentRunId"] == parent.info.run_id
+        assert run.data.tags["sweep_id"] == "sweep-a" and "is_parent" not in run.data.tags
+    assert parent.info.end_time >= runs[1].info.end_time
+
+
+def test_racing_jobs_settle_on_the_oldest_parent(tracking):
+    """A job whose own new parent turns out not to be the oldest re-points and deletes it."""
+    tracking = {**tracking, "sweep_id": "sweep-race"}
+    c = client(tracking["uri"])
+    with tracked_run(tracking, {"seed": 0}) as tracker:
+        run = c.get_run(tracker.run_id)
+        own = run.data.tags["mlflow.parentRunId"]
+        # a racing job created its parent earlier but committed it after our search
+        older = c.create_run(
+            run.info.experiment_id,
+            start_time=run.info.start_time - 1000,
+            tags={"sweep_id": "sweep-race", "is_parent": "true"},
+        ).info.run_id
+    run = c.get_run(tracker.run_id)
+    assert run.data.tags["mlflow.parentRunId"] == older
+    assert c.get_run(own).info.lifecycle_stage == "deleted"
+    assert [r.info.run_id for r in parents(c, run.info.experiment_id, "sweep-race")] == [older]
+
+
+APP = """
+import hydra
+from pipeline.tracking import tracked_run
+
+@hydra.main(version_base="1.3", config_path=None, config_name=None)
+def main(cfg):
+    with tracked_run(cfg.tracking, cfg) as tracker:
+        tracker.log_metrics({"eval/success_rate": float(cfg.seed)})
+
+main()
+"""
+
+
+def test_hydra_multirun_jobs_in_separate_processes_share_one_parent(tmp_path):
+    """Two processes, one sweep dir (as Ray tasks of one sweep), a new database."""
+    (tmp_path / "app.py").write_text(textwrap.dedent(APP))
+    uri = f"sqlite:///{tmp_path / 'new.db'}"
+    sweep_dir = tmp_path / "multirun" / "2030-01-01_00-00-00"
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "app.py",
+                "-m",
+                f"+seed={seed}",
+                "+tracking.enabled=true",
+                f"+tracking.uri={uri}",
+                "+tracking.experiment=sweeps",
+                "+tracking.sweep_id=null",
+                f"hydra.sweep.dir={sweep_dir}",
+                "hydra.sweep.subdir=${seed}",
+            ],
+            cwd=tmp_path,
+            env=subprocess_env(),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+        )
+        for seed in (0, 1)
+    ]
+    for proc in procs:
+        out, _ = proc.communicate(timeout=120)
+        assert proc.returncode == 0, out.decode()[-3000:]
+    c = client(uri)
+    exp = c.get_experiment_by_name("sweeps")
+    children = c.search_runs([exp.experiment_id], filter_string="tags.hydra_job_num = '0'")
+    assert sorted(r.data.tags["seed"] for r in children) == ["0", "1"]
+    (parent,) = parents(c, exp.experiment_id, str(sweep_dir))
+    for run in children:
+        assert run.data.tags["mlflow.parentRunId"] == parent.info.run_id
+        assert run.info.status == "FINISHED"
+    assert (tmp_path / "mlruns" / "sweeps").is_dir()
+
+
+def test_tracking_off_does_nothing(tmp_path):
+    code = """
+import sys
+from pathlib import Path
+from pipeline.tracking import check_tracking, tracked_run
+off = {"enabled": False, "uri": None, "experiment": "urf-study", "sweep_id": None}
+check_tracking(off)
+with tracked_run(off, {"seed": 0}) as tracker:
+    tracker.log_history([{"step": 1, "train/return": 0.0}])
+    tracker.log_metrics({"eval/success_rate": 1.0})
+    tracker.log_outputs(Path("missing"))
+assert tracker.run_id is None and not tracker.enabled
+assert "mlflow" not in sys.modules, "tracking=off imported mlflow"
+"""
+    subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=subprocess_env(), check=True, timeout=60
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("uri", "match"),
+    [
+        ("file:///tmp/mlruns", "unsupported scheme 'file'"),
+        ("databricks", "unsupported scheme ''"),
+        ("postgresql://u@h/db", "unsupported scheme 'postgresql'"),
+        ("sqlite:///no/such/dir/m.db", "does not exist"),
+        ("sqlite://", "write a file path"),
+    ],
+)
+def test_check_tracking_rejects_bad_uris(uri, match):
+    with pytest.raises(ValueError, match=match) as e:
+        check_tracking(local(uri, "e"))
+    assert uri in str(e.value)
+
+
+def test_check_tracking_fails_fast_on_a_dead_server():
+    uri = f"http://127.0.0.1:{free_port()}"
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match="not reachable") as e:
+        check_tracking(local(uri, "e"))
+    assert time.perf_counter() - t0 < 5
+    message = str(e.value)
+    assert uri in message and "mlflow server" in message and "tracking=local" in message
+    assert "\n" not in message
+
+
+def test_check_tracking_accepts_sqlite_and_off(tmp_path):
+    check_tracking(local(f"sqlite:///{tmp_path}/m.db", "e"))
+    check_tracking({"enabled": False, "uri": "nonsense://"})
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.fixture
+def server(tmp_path, template_db):
+    """A real ``mlflow server`` on a free port; its process group is stopped afterwards.
+
+    Without the server's job runner (a dozen worker processes we do not use).
+    """
+    shutil.copy(template_db, tmp_path / "server.db")
+    port = free_port()
+    uri = f"http://127.0.0.1:{port}"
+    log = (tmp_path / "server.log").open("wb")
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "mlflow",
+            "server",
+            "--backend-store-uri",
+            f"sqlite:///{tmp_path / 'server.db'}",
+            "--artifacts-destination",
+            str(tmp_path / "server-artifacts"),
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--workers",
+            "1",
+        ],
+        cwd=tmp_path,
+        env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"},
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 90
+        while True:
+            assert proc.poll() is None, (tmp_path / "server.log").read_text()[-3000:]
+            assert time.monotonic() < deadline, "mlflow server did not answer /health in 90 s"
+            try:
+                with urllib.request.urlopen(f"{uri}/health", timeout=2) as r:
+                    if r.status == 200:
+                        break
+            except OSError:
+                time.sleep(0.5)
+        yield uri, tmp_path
+    finally:
+        with_group = os.getpgid(proc.pid) if proc.poll() is None else None
+        if with_group is not None:
+            os.killpg(with_group, signal.SIGTERM)
+            try:
+                proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                os.killpg(with_group, signal.SIGKILL)
+                proc.wait()
+        log.close()
+
+
+@pytest.mark.slow
+def test_real_server(server, out_dir):
+    uri, root = server
+    tracking = local(uri, "server-exp")
+    check_tracking(tracking)
+    cfg = {"arena": {"name": "open"}, "agent": {"name": "qlearning"}, "seed": 0}
+    with tracked_run({**tracking, "sweep_id": "s"}, cfg) as tracker:
+        tracker.log_outputs(out_dir)
+    c = client(uri)
+    run = c.get_run(tracker.run_id)
+    assert run.info.status == "FINISHED" and run.data.params["arena.name"] == "open"
+    assert len(c.get_metric_history(tracker.run_id, "perf/steps_per_s")) == N_POINTS + 1
+    (parent,) = parents(c, run.info.experiment_id, "s")
+    assert run.data.tags["mlflow.parentRunId"] == parent.info.run_id
+    names = {a.path for a in c.list_artifacts(tracker.run_id)}
+    assert {"q_table.npz", "metrics.json", ".hydra", CONFIG_ARTIFACT} <= names
+    stored = list((root / "server-artifacts").rglob("q_table.npz"))
+    assert len(stored) == 1 and stored[0].read_bytes() == (out_dir / "q_table.npz").read_bytes()
