@@ -1,0 +1,31 @@
+# Extract the skill RF (eq. 3 and exit_value) from a trained Q-table:
+#   python -m pipeline.stages.extract arena=obstacles skill=near_obstacle seed=0
+# The arena, robot, rf and agent groups say what the Q-table in train_dir must have been
+# trained with; a Q-table of another arena or discretisation is refused.
+defaults:
+  - arena: obstacles
+  - agent: qlearning
+  - robot: default
+  - rf: universal
+  - skill: near_obstacle
+  - _self_
+
+seed: 0                      # drives the rollout starts and their exploration
+train_dir: artifacts/train/${arena.name}-${agent.name}-seed${seed}   # holds q_table.npz
+out_dir: artifacts/extract/${arena.name}-${skill.name}-seed${seed}
+
+rollout:                     # the experience of pi_M the exits are observed in
+  episodes: 1000             # episodes from the start region (~130 steps each)
+  epsilon: 0.1               # epsilon-greedy on Q_M, so every action is seen near the policy
+
+figure:
+  max_dots: 3000             # skill_rf.png draws at most this many exits
+
+hydra:
+  run:
+    dir: ${out_dir}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,143 @@
+"""Experience of a policy in an arena: every transition, recorded while ``evaluate`` runs it.
+
+:class:`RecordingBatch` wraps an :class:`~pipeline.arena.episodes.ArenaBatch` (or anything
+with its interface, e.g. a :class:`~pipeline.skills.env.SkillEnv`) and records each
+transition of a copy between its ``reset`` and the tick that ends its episode, so
+:func:`~pipeline.agents.evaluate.evaluate` drives the rollouts and no second episode loop
+exists. The recorded :class:`Experience` feeds the exits of the skill RF, the start poses
+of M', the visit counts of verification and the estimated model of M.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from pipeline.agents.discretise import Discretiser
+from pipeline.agents.evaluate import Evaluation, evaluate
+from pipeline.agents.qlearning import greedy
+from pipeline.arena.episodes import Step
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Experience:
+    """Transitions ``(s, a, r, s_next)`` in the order they happened, with poses and ends.
+
+    ``terminated`` marks transitions into a terminal state of M (light or boundary),
+    ``truncated`` the time limit; ``pose`` is the pose before the transition and
+    ``pose_next`` after it.
+    """
+
+    s: np.ndarray
+    a: np.ndarray
+    r: np.ndarray
+    s_next: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    reached: np.ndarray
+    pose: np.ndarray
+    pose_next: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.s)
+
+    def arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
+        """The fields as a dict of arrays (for :func:`pipeline.io.save_npz`)."""
+        return {prefix + f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], prefix: str = "") -> "Experience":
+        """Inverse of :meth:`arrays`."""
+        return cls(**{f.name: arrays[prefix + f.name] for f in fields(cls)})
+
+    def select(self, mask: np.ndarray) -> "Experience":
+        """The transitions where ``mask`` is true."""
+        return Experience(**{f.name: getattr(self, f.name)[mask] for f in fields(self)})
+
+
+class RecordingBatch:
+    """An ArenaBatch-like wrapper that records the transitions of live episodes.
+
+    A copy is live from its ``reset`` until a tick terminates or truncates it; ticks of idle
+    copies (which ``evaluate`` keeps stepping) are not recorded. Every other attribute is
+    that of the wrapped batch.
+    """
+
+    def __init__(self, batch: Any, disc: Discretiser):
+        self.batch, self.disc = batch, disc
+        self._live = np.zeros(batch.copies, dtype=bool)
+        self._obs = np.zeros((batch.copies, 2 + disc.n_sensors), dtype=np.float32)
+        self._chunks: list[dict[str, np.ndarray]] = []
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.batch, name)
+
+    def reset(self, idx: np.ndarray, pose: np.ndarray) -> np.ndarray:
+        """Reset copies ``idx`` of the wrapped batch; they are live from now on."""
+        obs = self.batch.reset(idx, pose)
+        self._live[idx] = True
+        self._obs = np.array(obs, copy=True)
+        return obs
+
+    def step(self, actions: np.ndarray) -> Step:
+        """Step the wrapped batch and record the transitions of the live copies."""
+        actions = np.asarray(actions)
+        pose = np.array(self.batch.pose, copy=True)
+        out = self.batch.step(actions)
+        live = np.flatnonzero(self._live)
+        self._chunks.append(
+            {
+                "s": self.disc(self._obs[live]),
+                "a": actions[live].astype(np.int64),
+                "r": out.reward[live].astype(np.float64),
+                "s_next": self.disc(out.obs[live]),
+                "terminated": out.terminated[live],
+                "truncated": out.truncated[live],
+                "reached": out.reached[live],
+                "pose": pose[live],
+                "pose_next": np.array(self.batch.pose[live], copy=True),
+            }
+        )
+        self._live[out.terminated | out.truncated] = False
+        self._obs = np.array(out.obs, copy=True)
+        return out
+
+    def experience(self) -> Experience:
+        """Everything recorded so far, in order."""
+        if not self._chunks:
+            empty = {f.name: np.zeros(0) for f in fields(Experience)}
+            empty["pose"] = empty["pose_next"] = np.zeros((0, 3))
+            return Experience(**empty)
+        return Experience(
+            **{
+                f.name: np.concatenate([c[f.name] for c in self._chunks])
+                for f in fields(Experience)
+            }
+        )
+
+
+def behaviour_policy(
+    q: np.ndarray, disc: Discretiser, epsilon: float, rng: np.random.Generator
+) -> Policy:
+    """Epsilon-greedy on ``q`` (greedy ties to the lowest action, as ``greedy_policy``)."""
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        best = greedy(q[disc(obs)])
+        if epsilon <= 0:
+            return best
+        explore = rng.random(len(best)) < epsilon
+        return np.where(explore, rng.integers(0, q.shape[1], len(best)), best)
+
+    return act
+
+
+def record_rollouts(
+    batch: Any, disc: Discretiser, policy: Policy, starts: np.ndarray
+) -> tuple[Experience, Evaluation]:
+    """One episode of ``policy`` from each start: its transitions and its evaluation."""
+    recorder = RecordingBatch(batch, disc)
+    ev = evaluate(recorder, policy, starts, record=0)
+    return recorder.experience(), ev

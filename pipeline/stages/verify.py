@@ -1,0 +1,180 @@
+"""Verify Hypothesis 2 on an arena: ``python -m pipeline.stages.verify``.
+
+``python -m pipeline.stages.verify arena=obstacles skill=near_obstacle seed=0`` reads
+pi_M (``train_dir/q_table.npz``), the skill RF and experience (``extract_dir``) and pi_M'
+for each rule (``retrain_dirs``), and writes ``verify.json`` (the metrics of
+:func:`verify_metrics`) and ``verify.md`` (a table) into ``out_dir``.
+
+Metrics (``skill/`` namespace; ``<rule>`` is ``paper`` or ``exit_value``):
+
+* ``skill/<rule>/agreement_uniform``, ``skill/<rule>/agreement_visited``: greedy actions of
+  pi_M' vs pi_M over the skill states of pi_M's experience, each once / weighted by greedy
+  pi_M's visits on the evaluation starts;
+* ``skill/<rule>/composite_success``: success in M of pi_M' inside the skill and pi_M
+  outside, beside ``skill/pi_m_success``, on the same ``eval.episodes`` starts;
+* ``skill/exact/<rule>/agreement_*``: the same agreements between the optimal policies of
+  the model of M estimated from the experience and of its M';
+  ``skill/exact/stochastic_pairs`` (share of observed ``(s, a)`` with more than one
+  successor), ``skill/exact/stochastic_transitions``, ``skill/exact/mixed_exit_pairs`` (skill
+  pairs that both stay and leave) and ``skill/exact/learned_vs_model_*`` (pi_M vs the
+  model's optimal policy).
+"""
+
+import logging
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import hydra
+import numpy as np
+from omegaconf import DictConfig
+
+from pipeline.agents.evaluate import evaluate
+from pipeline.agents.tabular import greedy_policy
+from pipeline.io import atomic_path, load_npz, save_json
+from pipeline.mdp import RULES
+from pipeline.skills.artefacts import (
+    arena_batch,
+    check_meta,
+    load_q,
+    parts,
+    without_skill,
+)
+from pipeline.skills.experience import Experience, record_rollouts
+from pipeline.skills.verification import (
+    agreement_pair,
+    composite_policy,
+    exact_check,
+    skill_visits,
+)
+
+log = logging.getLogger(__name__)
+
+
+def load_inputs(cfg: DictConfig, expected: dict[str, Any], n_states: int, n_actions: int):
+    """Q_M, the experience and Q_M' per rule, every artefact checked (before any work)."""
+    _, q_m = load_q(
+        Path(cfg.train_dir) / "q_table.npz", without_skill(expected), n_states, n_actions
+    )
+    path = Path(cfg.extract_dir) / "experience.npz"
+    meta, data = load_npz(path)
+    check_meta(meta, expected, path)
+    exp = Experience.from_arrays(data)
+    rules = list(cfg.retrain_dirs)
+    unknown = sorted(set(rules) - set(RULES))
+    if unknown or not rules:
+        raise ValueError(f"retrain_dirs must map rules of {RULES} to directories, got {rules}")
+    q_skill = {rule: load_q_skill(cfg, rule, expected, n_states, n_actions) for rule in rules}
+    return q_m, exp, q_skill
+
+
+def load_q_skill(
+    cfg: DictConfig, rule: str, expected: dict[str, Any], n_states: int, n_actions: int
+) -> np.ndarray:
+    """Q_M' of ``rule`` from ``retrain_dirs[rule]``, checked to be of that rule."""
+    path = Path(cfg.retrain_dirs[rule]) / "q_skill.npz"
+    meta, q = load_q(path, expected, n_states, n_actions)
+    made_with = meta.get("rule")
+    if made_with != rule:
+        raise ValueError(f"{path} was retrained with rule {made_with!r}, listed as {rule!r}")
+    return q
+
+
+def verify_metrics(cfg: DictConfig) -> dict[str, float]:
+    """Every ``skill/*`` metric of one arena x skill (the hook for experiment tracking)."""
+    p = parts(cfg)
+    q_m, exp, q_skill = load_inputs(cfg, p.meta(cfg), p.disc.n_states, p.n_actions)
+    skill = p.skill_mask
+    batch = arena_batch(cfg)
+    try:
+        starts = batch.sample_starts(np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes))
+        greedy_exp, greedy_ev = record_rollouts(batch, p.disc, greedy_policy(q_m, p.disc), starts)
+        composite = {
+            rule: evaluate(batch, composite_policy(q_m, q, p.disc, skill), starts, record=0)
+            for rule, q in q_skill.items()
+        }
+    finally:
+        batch.close()
+    visits = skill_visits(greedy_exp, skill)
+    uniform = skill_visits(exp, skill)
+    metrics = {
+        "skill/pi_m_success": float(greedy_ev.success.mean()),
+        "skill/pi_m_visit_fraction": float(len(visits) / max(len(greedy_exp), 1)),
+        "skill/states": float(len(np.unique(uniform))),
+        "skill/experience_steps": float(len(exp)),
+    }
+    for rule, q in q_skill.items():
+        for key, value in agreement_pair(q_m, q, uniform, visits).items():
+            metrics[f"skill/{rule}/{key}"] = value
+        metrics[f"skill/{rule}/composite_success"] = float(composite[rule].success.mean())
+    exact = exact_check(exp, skill, p.n_actions, p.agent.gamma, visits, q_learned=q_m)
+    metrics.update({f"skill/exact/{key}": value for key, value in exact.items()})
+    return metrics
+
+
+def _cell(value: float) -> str:
+    return "–" if value is None or math.isnan(value) else f"{value:.3f}"
+
+
+def markdown(metrics: dict[str, float], title: str) -> str:
+    """``verify.md``: one row per rule, learned and exact figures side by side."""
+    rules = [r for r in RULES if f"skill/{r}/agreement_visited" in metrics] or list(RULES)
+    lines = [
+        f"# {title}",
+        "",
+        "| rule | agreement uniform | agreement visited | composite success | pi_M success "
+        "| exact agreement uniform | exact agreement visited |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for rule in rules:
+        get = metrics.get
+        lines.append(
+            f"| {rule} | {_cell(get(f'skill/{rule}/agreement_uniform'))} "
+            f"| {_cell(get(f'skill/{rule}/agreement_visited'))} "
+            f"| {_cell(get(f'skill/{rule}/composite_success'))} "
+            f"| {_cell(metrics['skill/pi_m_success'])} "
+            f"| {_cell(metrics[f'skill/exact/{rule}/agreement_uniform'])} "
+            f"| {_cell(metrics[f'skill/exact/{rule}/agreement_visited'])} |"
+        )
+    lines += [
+        "",
+        f"- skill states in pi_M's experience: {int(metrics['skill/states'])} "
+        f"({int(metrics['skill/experience_steps'])} transitions); greedy pi_M spends "
+        f"{metrics['skill/pi_m_visit_fraction']:.0%} of its steps in the skill",
+        f"- stochastic (s, a) pairs (more than one successor): "
+        f"{metrics['skill/exact/stochastic_pairs']:.1%} of pairs, "
+        f"{metrics['skill/exact/stochastic_transitions']:.1%} of transitions; skill pairs "
+        f"that both stay and leave: {metrics['skill/exact/mixed_exit_pairs']:.1%}",
+        f"- pi_M vs the optimal policy of the estimated model: "
+        f"{_cell(metrics['skill/exact/learned_vs_model_uniform'])} uniform, "
+        f"{_cell(metrics['skill/exact/learned_vs_model_visited'])} visited",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def run(cfg: DictConfig) -> dict[str, float]:
+    """Compute, write and return the metrics of one arena x skill."""
+    metrics = verify_metrics(cfg)
+    out = Path(cfg.out_dir)
+    title = f"Hypothesis 2: {cfg.skill.name} in {cfg.arena.name} (seed {cfg.seed})"
+    save_json(out / "verify.json", metrics)
+    with atomic_path(out / "verify.md") as tmp:
+        tmp.write_text(markdown(metrics, title))
+    log.info("%s -> %s\n%s", title, out, markdown(metrics, title))
+    return metrics
+
+
+@hydra.main(config_path="../../conf", config_name="verify", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    """Hydra entry point."""
+    try:
+        run(cfg)
+    except (ValueError, FileNotFoundError) as e:
+        log.error("%s", e)
+        sys.exit(f"error: {e}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,207 @@
+"""Skills, the skill RF and SkillEnv: predicates vs discretisation, exits on hand-placed poses."""
+
+import numpy as np
+import pytest
+
+from pipeline.agents.discretise import Discretiser
+from pipeline.arena.episodes import make_arena_batch
+from pipeline.config import load_group
+from pipeline.skills import RecordingBatch, Skill, SkillEnv, SkillRF, skill_states
+from pipeline.skills.experience import behaviour_policy, record_rollouts
+from pipeline.skills.verification import agreement_pair, composite_policy, stochasticity
+
+DISC = Discretiser((0.5, 1.0, 2.0, 3.0), 8, 0.3, 9)
+GAMMA = 0.98
+UP, DOWN = np.pi / 2, -np.pi / 2
+
+
+def skill(name: str) -> Skill:
+    return Skill.from_dict(load_group("skill", name), 9)
+
+
+def random_obs(rng, n=20000):
+    prox = rng.uniform(0, 1, (n, 9)) ** 3  # many readings below 0.3
+    return np.column_stack([rng.uniform(0, 5, n), rng.uniform(-np.pi, np.pi, n), prox]).astype(
+        np.float32
+    )
+
+
+@pytest.mark.parametrize("name", ["near_obstacle", "obstacle_ahead"])
+def test_tabular_skill_states_are_exactly_the_predicate(name, rng):
+    sk = skill(name)
+    obs = random_obs(rng)
+    mask = skill_states(sk, DISC)
+    assert np.array_equal(mask[DISC(obs)], sk.holds(obs))
+    assert 0 < mask.sum() < mask.size
+
+
+def test_obstacle_ahead_is_part_of_near_obstacle():
+    ahead, near = (
+        skill_states(skill("obstacle_ahead"), DISC),
+        skill_states(skill("near_obstacle"), DISC),
+    )
+    assert np.all(near[ahead]) and near.sum() > ahead.sum()
+    assert skill("obstacle_ahead").sensors == (0, 1, 2)
+
+
+def test_threshold_off_the_discretisation_is_refused():
+    sk = Skill("near_obstacle", tuple(range(9)), 0.25)
+    with pytest.raises(ValueError, match=r"threshold 0\.25 cannot be expressed.*near=0\.3"):
+        skill_states(sk, DISC)
+
+
+def test_bad_sensor_indices_are_refused():
+    with pytest.raises(ValueError, match=r"skill.sensors \[9\] must lie in \[0, 9\)"):
+        Skill.from_dict({"name": "x", "sensors": [9], "threshold": 0.3}, 9)
+    with pytest.raises(ValueError, match="distinct"):
+        Skill.from_dict({"name": "x", "sensors": [1, 1], "threshold": 0.3}, 9)
+
+
+def test_skill_rf_rules_and_exit_table(rng):
+    q = rng.uniform(0, 50, (DISC.n_states, 3))
+    mask = skill_states(skill("near_obstacle"), DISC)
+    rf = SkillRF.from_q(q, mask, GAMMA)
+    s, a = np.array([1, 1, 1, 2]), np.array([0, 0, 0, 2])
+    s_next, r = np.array([0, 4, 0, 0]), np.array([0.0, 0.0, 0.0, 100.0])
+    term = np.array([False, False, False, True])
+    assert np.allclose(rf.reward("paper", s, a, r, s_next, term), q[s, a])
+    want = np.array([GAMMA * q[0].max(), GAMMA * q[4].max(), GAMMA * q[0].max(), 100.0])
+    assert np.allclose(rf.reward("exit_value", s, a, r, s_next, term), want)
+    mean, count = rf.exit_table("exit_value", s, a, r, s_next, term)
+    assert count[1, 0] == 3 and count[2, 2] == 1 and count.sum() == 4
+    assert mean[1, 0] == pytest.approx(want[:3].mean()) and np.isnan(mean[0, 0])
+    assert np.array_equal(
+        rf.leaves(np.array([0, 1, 1]), np.array([False, False, True])), [True, False, True]
+    )
+    with pytest.raises(ValueError, match="rule must be one of"):
+        rf.reward("eq4", s, a, r, s_next, term)
+
+
+# Hand-placed poses (see conf/arena/*.yaml): the wall of wall_hole has its lower face at
+# y = 1.95 for x in [1.3, 4.0]. Facing away from it (yaw -pi/2), the nearest reading is that
+# of the two rear rays (+-160 deg): (1.95 - y) / cos(20 deg) - radius.
+def rear_reading(y: float) -> float:
+    return (1.95 - y) / np.cos(np.deg2rad(20)) - 0.1
+
+
+STAY = (2.5, 1.65, DOWN)  # reading 0.219; after one step 0.272: still near
+LEAVE = (2.5, 1.593, DOWN)  # reading 0.280; after one step 0.333: the skill is left
+# corridor: side walls' faces at x = 1.75 and 2.25, light at (2.0, 3.5), k_min 0.2
+LIGHT = (2.0, 3.26, UP)  # light at 0.24; after one step 0.19: reached (terminal in M)
+
+
+@pytest.fixture(params=["paper", "exit_value"])
+def rule(request):
+    return request.param
+
+
+def make_env(arena, rule, poses, seed=0):
+    batch = make_arena_batch(arena, copies=len(poses))
+    q = np.random.default_rng(seed).uniform(1, 50, (DISC.n_states, 3))
+    rf = SkillRF.from_q(q, skill_states(skill("near_obstacle"), DISC), GAMMA)
+    return SkillEnv(batch, DISC, rf, rule, np.array(poses)), q
+
+
+def test_hand_placed_poses_are_where_the_geometry_says():
+    assert rear_reading(STAY[1]) < rear_reading(STAY[1] - 0.05) < 0.3
+    assert rear_reading(LEAVE[1]) < 0.3 < rear_reading(LEAVE[1] - 0.05)
+
+
+def test_skill_env_terminates_exactly_on_leaving_with_the_rule_reward(rule):
+    env, q = make_env("wall_hole", rule, [STAY, LEAVE])
+    try:
+        obs = env.reset(np.arange(2), np.array([STAY, LEAVE]))
+        assert np.allclose(
+            obs[:, 2:].min(axis=1), [rear_reading(STAY[1]), rear_reading(LEAVE[1])], atol=2e-3
+        )
+        s = DISC(obs)
+        out = env.step(np.array([0, 0]))  # forward, away from the wall
+        s_next = DISC(out.obs)
+        assert list(out.terminated) == [False, True] and not out.truncated.any()
+        assert out.reward[0] == 0.0
+        want = q[s[1], 0] if rule == "paper" else GAMMA * q[s_next[1]].max()
+        assert out.reward[1] == pytest.approx(want)
+        assert env.in_skill(out.obs).tolist() == [True, False]
+    finally:
+        env.close()
+
+
+def test_skill_env_reaching_the_light_is_an_exit(rule):
+    env, q = make_env("corridor", rule, [LIGHT])
+    try:
+        s = DISC(env.reset(np.array([0]), np.array([LIGHT])))
+        out = env.step(np.array([0]))
+        assert out.terminated[0] and out.reached[0]
+        want = q[s[0], 0] if rule == "paper" else 100.0
+        assert out.reward[0] == pytest.approx(want)
+    finally:
+        env.close()
+
+
+def test_skill_env_refuses_starts_outside_the_skill():
+    env, _ = make_env("wall_hole", "paper", [STAY])
+    try:
+        with pytest.raises(ValueError, match=r"pose \(2\.500, 0\.500, -1\.571\) is not in S_skill"):
+            env.reset(np.array([0]), np.array([[2.5, 0.5, DOWN]]))
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="no start pose lies in the skill"):
+        make_env("wall_hole", "paper", [(2.5, 0.5, DOWN)])
+
+
+def test_skill_env_samples_only_its_pool():
+    env, _ = make_env("wall_hole", "paper", [STAY, LEAVE])
+    try:
+        starts = env.sample_starts(np.random.default_rng(0), 50)
+        assert {tuple(p) for p in starts} <= {STAY, LEAVE}
+    finally:
+        env.close()
+
+
+def test_recording_batch_records_live_episodes_only(rng):
+    batch = make_arena_batch("obstacles", copies=4)
+    try:
+        q = rng.uniform(0, 1, (DISC.n_states, 3))
+        exp, ev = record_rollouts(
+            batch, DISC, behaviour_policy(q, DISC, 0.1, rng), batch.sample_starts(rng, 6)
+        )
+    finally:
+        batch.close()
+    assert len(exp) == ev.steps.sum()  # not one tick of an idle copy
+    assert (exp.terminated | exp.truncated).sum() == 6
+    assert exp.reached.sum() == ev.success.sum()
+    assert np.allclose(np.hypot(*(exp.pose_next - exp.pose)[:, :2].T)[~ev_blocked(exp)], 0.05)
+    assert set(np.unique(exp.a)) <= {0, 1, 2}
+    assert len(RecordingBatch(batch, DISC).experience()) == 0
+
+
+def ev_blocked(exp):
+    return np.all(exp.pose_next[:, :2] == exp.pose[:, :2], axis=1)
+
+
+def test_composite_policy_switches_on_the_skill():
+    mask = skill_states(skill("near_obstacle"), DISC)
+    q_m, q_skill = np.zeros((DISC.n_states, 3)), np.zeros((DISC.n_states, 3))
+    q_m[:, 1], q_skill[:, 2] = 1.0, 1.0
+    obs = np.zeros((2, 11), dtype=np.float32)
+    obs[:, 0], obs[:, 2:] = 1.5, 1.0
+    obs[1, 3] = 0.1  # one ray near: a skill state
+    assert composite_policy(q_m, q_skill, DISC, mask)(obs).tolist() == [1, 2]
+
+
+def test_agreement_pair_and_stochasticity():
+    q_a = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    q_b = np.array([[1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    got = agreement_pair(q_a, q_b, np.array([0, 1, 1, 2]), np.array([0, 0, 0, 1]))
+    assert got == {"agreement_uniform": pytest.approx(2 / 3), "agreement_visited": 0.75}
+
+    class Exp:  # s=0 (skill) a=0 -> 0 or 1: stochastic and mixed; s=1 a=1 -> terminal
+        s, a = np.array([0, 0, 1]), np.array([0, 0, 1])
+        s_next, terminated = np.array([0, 1, 1]), np.array([False, False, True])
+
+    st = stochasticity(Exp, np.array([True, False]), 2)
+    assert st == {
+        "stochastic_pairs": 0.5,
+        "stochastic_transitions": pytest.approx(2 / 3),
+        "mixed_exit_pairs": 1.0,
+    }
