@@ -422,5 +422,8 @@ def test_real_server(server, out_dir):
     assert run.data.tags["mlflow.parentRunId"] == parent.info.run_id
     names = {a.path for a in c.list_artifacts(tracker.run_id)}
     assert {"q_table.npz", "metrics.json", ".hydra", CONFIG_ARTIFACT} <= names
+    # the 1400 history points and 4 final metrics went in batches, not one request each
+    access = (root / "server.log").read_text()
+    assert 2 <= access.count("POST /api/2.0/mlflow/runs/log-batch") <= 5
     stored = list((root / "server-artifacts").rglob("q_table.npz"))
     assert len(stored) == 1 and stored[0].read_bytes() == (out_dir / "q_table.npz").read_bytes()
