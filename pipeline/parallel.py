@@ -14,6 +14,7 @@ round that takes longer than ``round_timeout_s``, fails the job with a clear mes
 """
 
 import logging
+import socket
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
@@ -129,6 +130,26 @@ class RayPool:
             ray.kill(a)
 
 
+def check_reachable(address: str, timeout_s: float = 3.0) -> None:
+    """Fail fast (``ValueError``) when nothing listens at a Ray ``host:port``/``ray://`` address.
+
+    ``ray.init`` itself retries an unreachable address for minutes.
+    """
+    hostport = address.removeprefix("ray://")
+    host, _, port = hostport.rpartition(":")
+    if not host or not port.isdigit():
+        raise ValueError(
+            f"parallel.address={address!r} is not 'auto', 'host:port' or 'ray://host:port'"
+        )
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as e:
+        raise ValueError(
+            f"no Ray cluster answers at parallel.address={address!r} ({e}); "
+            "start one with `ray start --head` or unset parallel.address"
+        ) from None
+
+
 @contextmanager
 def ray_session(parallel: Mapping[str, Any]) -> Iterator[None]:
     """Connect to Ray for one job.
@@ -142,6 +163,8 @@ def ray_session(parallel: Mapping[str, Any]) -> Iterator[None]:
         yield
         return
     address = parallel.get("address")
+    if address and address != "auto":
+        check_reachable(address)
     try:
         if address:
             ray.init(address=address, log_to_driver=False)

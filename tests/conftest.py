@@ -6,8 +6,12 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))  # the analytic geometry oracle
 
+from hydra import compose, initialize_config_dir  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
+
 import pipeline  # noqa: E402,F401  (registers the Gymnasium ids)
 from pipeline.arena.layout import LayoutError  # noqa: E402
+from pipeline.config import CONF_DIR  # noqa: E402
 
 ARENA_IDS = ["urf/Obstacles-v0", "urf/WallHole-v0", "urf/Corridor-v0", "urf/Open-v0"]
 
@@ -29,3 +33,15 @@ def random_free_poses(env, rng: np.random.Generator, n: int):
 @pytest.fixture
 def rng():
     return np.random.default_rng(0)
+
+
+def compose_config(*overrides: str):
+    """The project's Hydra config with ``overrides``, as the stages see it."""
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
+def config_group(group: str, option: str) -> dict:
+    """One composed config group as a plain dict (defaults lists resolved)."""
+    cfg = compose_config(f"{group}={option}")
+    return OmegaConf.to_container(cfg[group], resolve=True)

@@ -6,9 +6,8 @@ import sys
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
+from conftest import compose_config
 
-from pipeline.config import CONF_DIR
 from pipeline.io import load_npz
 from pipeline.stages.train import run
 
@@ -22,9 +21,7 @@ TINY = [
 ]
 
 
-def config(*overrides):
-    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        return compose("config", overrides=list(overrides))
+config = compose_config
 
 
 def test_train_run_writes_every_artefact(tmp_path):
