@@ -1,0 +1,180 @@
+"""extract -> retrain -> verify end to end on a tiny budget, and refused inputs."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+
+from pipeline.config import CONF_DIR
+from pipeline.io import load_npz
+from pipeline.stages import extract, retrain, train, verify
+
+TINY_AGENT = [
+    "agent.total_steps=4000",
+    "arena.copies=8",
+    "agent.select_every_steps=2000",
+    "agent.select_episodes=8",
+]
+TINY_EVAL = ["eval.episodes=16"]
+
+
+def config(name, *overrides):
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        return compose(name, overrides=list(overrides))
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    """A tiny corridor Q-table (the train stage's own artefact)."""
+    out = tmp_path_factory.mktemp("train")
+    train.run(config("config", "arena=corridor", f"out_dir={out}", *TINY_AGENT, *TINY_EVAL))
+    return out
+
+
+def stage_args(**dirs):
+    return ["arena=corridor", "arena.copies=8", *[f"{k}={v}" for k, v in dirs.items()]]
+
+
+@pytest.fixture(scope="module")
+def extracted(trained, tmp_path_factory):
+    out = tmp_path_factory.mktemp("extract")
+    args = stage_args(train_dir=trained, out_dir=out)
+    metrics = extract.run(config("extract", *args, "rollout.episodes=24", "rollout.epsilon=0.3"))
+    return out, metrics
+
+
+def test_extract_writes_the_skill_rf(extracted, trained):
+    out, metrics = extracted
+    for name in ("skill_rf.npz", "experience.npz", "skill_rf.png", "metrics.json"):
+        assert (out / name).stat().st_size > 0, name
+    meta, rf = load_npz(out / "skill_rf.npz")
+    assert meta["skill"] == {"name": "near_obstacle", "sensors": list(range(9)), "threshold": 0.3}
+    assert meta["discretisation"]["near"] == 0.3 and meta["arena"]["name"] == "corridor"
+    q = load_npz(trained / "q_table.npz")[1]["q"]
+    skill = rf["skill"]
+    assert np.array_equal(rf["q_exit"][skill], q[skill]) and not rf["q_exit"][~skill].any()
+    assert np.allclose(rf["v"], q.max(axis=1))
+    # every recorded exit leaves the skill, from a skill state, and is paid by the rule
+    s, s_next, done = rf["exit_s"], rf["exit_s_next"], rf["exit_terminated"]
+    assert len(s) == metrics["skill/exits"] > 0
+    assert skill[s].all() and np.all(done | ~skill[s_next])
+    assert np.allclose(rf["exit_reward_paper"], q[s, rf["exit_a"]])
+    assert np.allclose(
+        rf["exit_reward_exit_value"], rf["exit_r"] + 0.98 * np.where(done, 0, q[s_next].max(1))
+    )
+    assert rf["exit_count"].sum() == len(s)
+    assert json.loads((out / "metrics.json").read_text()) == pytest.approx(metrics)
+
+
+@pytest.fixture(scope="module")
+def retrained(extracted, tmp_path_factory):
+    dirs, metrics = {}, {}
+    for rule in ("paper", "exit_value"):
+        out = tmp_path_factory.mktemp(f"retrain-{rule}")
+        args = stage_args(extract_dir=extracted[0], out_dir=out)
+        cfg = config("retrain", *args, f"rule={rule}", *TINY_AGENT, *TINY_EVAL)
+        metrics[rule], dirs[rule] = retrain.run(cfg), out
+    return dirs, metrics
+
+
+def test_retrain_learns_on_m_prime_for_both_rules(retrained):
+    dirs, metrics = retrained
+    for rule, out in dirs.items():
+        meta, arrays = load_npz(out / "q_skill.npz")
+        assert meta["rule"] == rule and arrays["q"].shape == (20480, 3)
+        assert metrics[rule]["retrain/steps"] == 4000
+        assert (out / "learning_curve.csv").is_file() and (out / "metrics.json").is_file()
+        # M' episodes are short: they end on leaving the skill
+        assert metrics[rule]["retrain/mean_steps"] < 500
+
+
+def test_verify_writes_the_table(trained, extracted, retrained, tmp_path):
+    dirs, _ = retrained
+    args = stage_args(
+        train_dir=trained,
+        extract_dir=extracted[0],
+        out_dir=tmp_path,
+        **{f"retrain_dirs.{rule}": d for rule, d in dirs.items()},
+    )
+    metrics = verify.run(config("verify", *args, *TINY_EVAL))
+    assert json.loads((tmp_path / "verify.json").read_text()).keys() == metrics.keys()
+    table = (tmp_path / "verify.md").read_text()
+    assert "| paper |" in table and "| exit_value |" in table
+    for rule in ("paper", "exit_value"):
+        for key in ("agreement_uniform", "agreement_visited", "composite_success"):
+            assert 0 <= metrics[f"skill/{rule}/{key}"] <= 1
+        # solved exactly on the estimated model, exit_value keeps the policy everywhere
+    assert metrics["skill/exact/exit_value/agreement_uniform"] == 1.0
+    assert metrics["skill/exact/exit_value/agreement_visited"] == 1.0
+    assert 0 <= metrics["skill/exact/stochastic_pairs"] <= 1
+    assert metrics["skill/pi_m_success"] == pytest.approx(
+        json.loads((trained / "metrics.json").read_text())["eval/success_rate"]
+    )
+
+
+def test_verify_refuses_a_retrain_of_another_rule(trained, extracted, retrained, tmp_path):
+    dirs, _ = retrained
+    args = stage_args(
+        train_dir=trained,
+        extract_dir=extracted[0],
+        out_dir=tmp_path,
+        **{"retrain_dirs.paper": dirs["exit_value"], "retrain_dirs.exit_value": dirs["paper"]},
+    )
+    with pytest.raises(ValueError, match="retrained with rule 'exit_value', listed as 'paper'"):
+        verify.run(config("verify", *args))
+
+
+def test_extract_refuses_a_q_table_of_another_arena(trained, tmp_path):
+    cfg = config("extract", "arena=obstacles", f"train_dir={trained}", f"out_dir={tmp_path}/x")
+    with pytest.raises(ValueError, match="belongs to arena 'corridor', but arena=obstacles"):
+        extract.run(cfg)
+    assert not (tmp_path / "x").exists()
+
+
+def test_extract_refuses_a_q_table_of_another_discretisation(trained, tmp_path):
+    args = stage_args(train_dir=trained, out_dir=tmp_path / "x")
+    cfg = config("extract", *args, "agent.near=0.25", "skill.threshold=0.25")
+    with pytest.raises(ValueError, match=r"another discretisation \(differs in near\)"):
+        extract.run(cfg)
+
+
+def test_retrain_refuses_an_extract_of_another_skill(extracted, tmp_path):
+    args = stage_args(extract_dir=extracted[0], out_dir=tmp_path / "x")
+    with pytest.raises(ValueError, match=r"another skill \(differs in name, sensors\)"):
+        retrain.run(config("retrain", *args, "skill=obstacle_ahead"))
+
+
+def cli(stage, *args, cwd):
+    return subprocess.run(
+        [sys.executable, "-m", f"pipeline.stages.{stage}", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def test_cli_missing_input_is_one_line_before_any_work(tmp_path):
+    proc = cli("retrain", f"extract_dir={tmp_path}/nowhere", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    assert proc.returncode != 0
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last == (
+        f"error: artefact {tmp_path}/nowhere/skill_rf.npz not found: run the stage that writes "
+        "it first"
+    )
+    assert "retraining" not in proc.stderr and not (tmp_path / "x" / "q_skill.npz").exists()
+
+
+def test_cli_threshold_off_the_discretisation_is_refused(trained, tmp_path):
+    proc = cli(
+        "extract",
+        f"train_dir={trained}",
+        "skill.threshold=0.2",
+        f"out_dir={tmp_path}/x",
+        cwd=tmp_path,
+    )
+    assert proc.returncode != 0
+    assert "error: skill near_obstacle: threshold 0.2 cannot be expressed" in proc.stderr
