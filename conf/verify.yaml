@@ -15,6 +15,9 @@ extract_dir: artifacts/extract/${arena.name}-${skill.name}-seed${seed}   # skill
 retrain_dirs:                                                            # q_skill.npz per rule (pi_M')
   paper: artifacts/retrain/${arena.name}-${skill.name}-paper-seed${seed}
   exit_value: artifacts/retrain/${arena.name}-${skill.name}-exit_value-seed${seed}
+# optional: q_table.npz of pi_M from another training seed -> skill/baseline/agreement_*, how
+# far two runs of the same learner on M itself agree on the skill (the ceiling of learning)
+reference_train_dir: null
 out_dir: artifacts/verify/${arena.name}-${skill.name}-seed${seed}
 
 eval:                        # the same starts as train's evaluation (conf/config.yaml)

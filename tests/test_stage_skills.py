@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
+from omegaconf import open_dict
 
 from pipeline.config import CONF_DIR
 from pipeline.io import load_npz
@@ -26,11 +27,19 @@ def config(name, *overrides):
         return compose(name, overrides=list(overrides))
 
 
+def train_config(*overrides):
+    cfg = config("config", *overrides)
+    if "tracking" in cfg:  # no MLflow run from a test
+        with open_dict(cfg):
+            cfg.tracking.enabled = False
+    return cfg
+
+
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     """A tiny corridor Q-table (the train stage's own artefact)."""
     out = tmp_path_factory.mktemp("train")
-    train.run(config("config", "arena=corridor", f"out_dir={out}", *TINY_AGENT, *TINY_EVAL))
+    train.run(train_config("arena=corridor", f"out_dir={out}", *TINY_AGENT, *TINY_EVAL))
     return out
 
 

@@ -7,13 +7,24 @@
 * **Exact model**: the tabular model of M estimated from the experience
   (:func:`pipeline.mdp.estimate_mdp`) is solved, M' is built from it for both rules and
   solved too; agreement of the two optimal policies, and how stochastic the experience is.
+  The same M' built from the *learned* Q_M instead of the model's Q* tells whether a
+  disagreement of the learned pi_M' comes from M' or from Q_M itself (a Q_M that is not a
+  solution of M's Bellman equation is not reproduced by any exact M').
 """
 
 import numpy as np
 
 from pipeline.agents.discretise import Discretiser
 from pipeline.agents.qlearning import greedy
-from pipeline.mdp import RULES, agreement, estimate_mdp, q_values, skill_mdp
+from pipeline.mdp import (
+    RULES,
+    FiniteMDP,
+    agreement,
+    estimate_mdp,
+    expected_reward,
+    q_values,
+    skill_mdp,
+)
 from pipeline.skills.experience import Experience, Policy
 
 
@@ -79,47 +90,91 @@ def stochasticity(exp: Experience, skill: np.ndarray, n_actions: int) -> dict[st
     }
 
 
+def solve_skill(model: FiniteMDP, skill: np.ndarray, q: np.ndarray, rule: str) -> np.ndarray:
+    """Optimal Q-values of the M' of ``model`` built from ``q`` by ``rule``, on M's rows.
+
+    Args:
+        model: An estimated model of M (:func:`~pipeline.mdp.estimate_mdp`: its last state
+            is the terminal one, never a skill state).
+        skill: Bool ``[S]`` over the observed states.
+        q: Q-values ``[S + 1, A]`` of ``model`` the exit rewards are built from.
+        rule: ``paper`` or ``exit_value``.
+
+    Returns:
+        ``[S, A]``: Q_M' on the skill rows, 0 elsewhere.
+
+    """
+    q_prime = np.zeros((len(skill), model.n_actions))
+    q_prime[skill] = q_values(skill_mdp(model, np.append(skill, False), q, rule))[:-1]
+    return q_prime
+
+
+def bellman_gap(
+    model: FiniteMDP, q_learned: np.ndarray, q_star: np.ndarray, exp: Experience, skill: np.ndarray
+) -> dict[str, float]:
+    """How far the learned Q_M is from being a solution of the model, on skill transitions.
+
+    Returns:
+        ``bellman_residual``: mean ``|Q_M(s, a) - (T Q_M)(s, a)|`` (``T`` the model's
+        Bellman optimality operator) and ``q_gap``: mean ``Q_M(s, a) - Q*(s, a)``, both over
+        the experience's transitions from skill states.
+
+    """
+    n_actions = model.n_actions
+    v = np.append(np.max(q_learned, axis=1), 0.0)
+    backup = expected_reward(model) + model.gamma * (model.p_rows @ v).reshape(-1, n_actions)
+    from_skill = skill[exp.s]
+    s, a = exp.s[from_skill], exp.a[from_skill]
+    if not len(s):
+        return {"bellman_residual": float("nan"), "q_gap": float("nan")}
+    return {
+        "bellman_residual": float(np.mean(np.abs(q_learned[s, a] - backup[s, a]))),
+        "q_gap": float(np.mean(q_learned[s, a] - q_star[s, a])),
+    }
+
+
 def exact_check(
     exp: Experience,
     skill: np.ndarray,
-    n_actions: int,
+    q_learned: np.ndarray,
     gamma: float,
     visits: np.ndarray,
-    q_learned: np.ndarray | None = None,
 ) -> dict[str, float]:
     """Solve the model of M estimated from ``exp`` and its M' for both rules.
 
     Args:
         exp: Experience of pi_M in M.
         skill: Bool ``[S]``, the tabular ``S_skill``.
-        n_actions: Number of actions.
+        q_learned: The learned Q_M ``[S, A]`` (pi_M).
         gamma: Discount.
         visits: Skill states of pi_M's visits (for the visited-weighted agreement).
-        q_learned: Optional learned Q_M: its agreement with the model's optimal policy
-            is reported too (how far Q-learning is from the model's optimum).
 
     Returns:
-        ``<rule>/agreement_uniform`` and ``<rule>/agreement_visited`` for both rules, the
-        :func:`stochasticity` figures and, with ``q_learned``, ``learned_vs_model_*``.
+        Per rule: ``<rule>/agreement_*`` (optimal policies of the model and of its M' built
+        from the model's Q*) and ``<rule>/learned_q_agreement_*`` (pi_M vs the optimal
+        policy of the model's M' built from the learned Q_M); ``learned_vs_model_*``
+        (pi_M vs the model's optimal policy), :func:`bellman_gap` and
+        :func:`stochasticity`.
 
     """
-    n_states = len(skill)
+    n_states, n_actions = q_learned.shape
     model = estimate_mdp(
         exp.s, exp.a, exp.r, exp.s_next, exp.terminated, n_states, n_actions, gamma
     )
     q_model = q_values(model)
     q_star = q_model[:n_states]
-    mask = np.append(skill, False)
-    inside = np.flatnonzero(skill)
+    q_learned_model = np.vstack([q_learned, np.zeros((1, n_actions))])  # + the terminal state
     uniform = skill_visits(exp, skill)
     out: dict[str, float] = {}
+
+    def note(prefix: str, q_a: np.ndarray, q_b: np.ndarray) -> None:
+        for key, value in agreement_pair(q_a, q_b, uniform, visits).items():
+            out[prefix + key] = value
+
     for rule in RULES:
-        q_prime = np.zeros_like(q_star)
-        q_prime[inside] = q_values(skill_mdp(model, mask, q_model, rule))[:-1]
-        for key, value in agreement_pair(q_star, q_prime, uniform, visits).items():
-            out[f"{rule}/{key}"] = value
+        note(f"{rule}/", q_star, solve_skill(model, skill, q_model, rule))
+        note(f"{rule}/learned_q_", q_learned, solve_skill(model, skill, q_learned_model, rule))
+    note("learned_vs_model_", q_star, q_learned)
+    out.update(bellman_gap(model, q_learned, q_star, exp, skill))
     out.update(stochasticity(exp, skill, n_actions))
-    if q_learned is not None:
-        for key, value in agreement_pair(q_star, q_learned, uniform, visits).items():
-            out[f"learned_vs_model_{key.removeprefix('agreement_')}"] = value
     return out

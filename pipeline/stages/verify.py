@@ -85,6 +85,10 @@ def verify_metrics(cfg: DictConfig) -> dict[str, float]:
     """Every ``skill/*`` metric of one arena x skill (the hook for experiment tracking)."""
     p = parts(cfg)
     q_m, exp, q_skill = load_inputs(cfg, p.meta(cfg), p.disc.n_states, p.n_actions)
+    q_ref = None
+    if cfg.get("reference_train_dir"):
+        path = Path(cfg.reference_train_dir) / "q_table.npz"
+        _, q_ref = load_q(path, without_skill(p.meta(cfg)), p.disc.n_states, p.n_actions)
     skill = p.skill_mask
     batch = arena_batch(cfg)
     try:
@@ -108,8 +112,11 @@ def verify_metrics(cfg: DictConfig) -> dict[str, float]:
         for key, value in agreement_pair(q_m, q, uniform, visits).items():
             metrics[f"skill/{rule}/{key}"] = value
         metrics[f"skill/{rule}/composite_success"] = float(composite[rule].success.mean())
-    exact = exact_check(exp, skill, p.n_actions, p.agent.gamma, visits, q_learned=q_m)
+    exact = exact_check(exp, skill, q_m, p.agent.gamma, visits)
     metrics.update({f"skill/exact/{key}": value for key, value in exact.items()})
+    if q_ref is not None:
+        for key, value in agreement_pair(q_m, q_ref, uniform, visits).items():
+            metrics[f"skill/baseline/{key}"] = value
     return metrics
 
 
@@ -119,39 +126,48 @@ def _cell(value: float) -> str:
 
 def markdown(metrics: dict[str, float], title: str) -> str:
     """``verify.md``: one row per rule, learned and exact figures side by side."""
-    rules = [r for r in RULES if f"skill/{r}/agreement_visited" in metrics] or list(RULES)
+    rules = [r for r in RULES if f"skill/{r}/agreement_visited" in metrics]
+    get = metrics.get
     lines = [
         f"# {title}",
         "",
         "| rule | agreement uniform | agreement visited | composite success | pi_M success "
-        "| exact agreement uniform | exact agreement visited |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "| exact agreement uniform | exact agreement visited | exact M' from Q_M, visited |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for rule in rules:
-        get = metrics.get
-        lines.append(
-            f"| {rule} | {_cell(get(f'skill/{rule}/agreement_uniform'))} "
-            f"| {_cell(get(f'skill/{rule}/agreement_visited'))} "
-            f"| {_cell(get(f'skill/{rule}/composite_success'))} "
-            f"| {_cell(metrics['skill/pi_m_success'])} "
-            f"| {_cell(metrics[f'skill/exact/{rule}/agreement_uniform'])} "
-            f"| {_cell(metrics[f'skill/exact/{rule}/agreement_visited'])} |"
-        )
+        cells = [
+            get(f"skill/{rule}/agreement_uniform"),
+            get(f"skill/{rule}/agreement_visited"),
+            get(f"skill/{rule}/composite_success"),
+            get("skill/pi_m_success"),
+            get(f"skill/exact/{rule}/agreement_uniform"),
+            get(f"skill/exact/{rule}/agreement_visited"),
+            get(f"skill/exact/{rule}/learned_q_agreement_visited"),
+        ]
+        lines.append(f"| {rule} | " + " | ".join(_cell(c) for c in cells) + " |")
     lines += [
         "",
-        f"- skill states in pi_M's experience: {int(metrics['skill/states'])} "
-        f"({int(metrics['skill/experience_steps'])} transitions); greedy pi_M spends "
-        f"{metrics['skill/pi_m_visit_fraction']:.0%} of its steps in the skill",
+        f"- skill states in pi_M's experience: {int(get('skill/states'))} "
+        f"({int(get('skill/experience_steps'))} transitions); greedy pi_M spends "
+        f"{get('skill/pi_m_visit_fraction'):.0%} of its steps in the skill",
         f"- stochastic (s, a) pairs (more than one successor): "
-        f"{metrics['skill/exact/stochastic_pairs']:.1%} of pairs, "
-        f"{metrics['skill/exact/stochastic_transitions']:.1%} of transitions; skill pairs "
-        f"that both stay and leave: {metrics['skill/exact/mixed_exit_pairs']:.1%}",
-        f"- pi_M vs the optimal policy of the estimated model: "
-        f"{_cell(metrics['skill/exact/learned_vs_model_uniform'])} uniform, "
-        f"{_cell(metrics['skill/exact/learned_vs_model_visited'])} visited",
-        "",
+        f"{get('skill/exact/stochastic_pairs'):.1%} of pairs, "
+        f"{get('skill/exact/stochastic_transitions'):.1%} of transitions; skill pairs "
+        f"that both stay and leave: {get('skill/exact/mixed_exit_pairs'):.1%}",
+        f"- pi_M vs the estimated model's optimal policy: "
+        f"{_cell(get('skill/exact/learned_vs_model_agreement_uniform'))} uniform, "
+        f"{_cell(get('skill/exact/learned_vs_model_agreement_visited'))} visited; Q_M on skill "
+        f"transitions: Bellman residual {get('skill/exact/bellman_residual'):.2f}, "
+        f"Q_M - Q* {get('skill/exact/q_gap'):+.2f}",
     ]
-    return "\n".join(lines)
+    if "skill/baseline/agreement_visited" in metrics:
+        lines.append(
+            "- baseline, pi_M vs pi_M of another training seed: "
+            f"{_cell(get('skill/baseline/agreement_uniform'))} uniform, "
+            f"{_cell(get('skill/baseline/agreement_visited'))} visited"
+        )
+    return "\n".join(lines + [""])
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
