@@ -58,6 +58,19 @@ class Experience:
         return Experience(**{f.name: getattr(self, f.name)[mask] for f in fields(self)})
 
 
+_EMPTY = {
+    "s": np.zeros(0, dtype=np.int64),
+    "a": np.zeros(0, dtype=np.int64),
+    "r": np.zeros(0),
+    "s_next": np.zeros(0, dtype=np.int64),
+    "terminated": np.zeros(0, dtype=bool),
+    "truncated": np.zeros(0, dtype=bool),
+    "reached": np.zeros(0, dtype=bool),
+    "pose": np.zeros((0, 3)),
+    "pose_next": np.zeros((0, 3)),
+}
+
+
 class RecordingBatch:
     """An ArenaBatch-like wrapper that records the transitions of live episodes.
 
@@ -108,9 +121,7 @@ class RecordingBatch:
     def experience(self) -> Experience:
         """Everything recorded so far, in order."""
         if not self._chunks:
-            empty = {f.name: np.zeros(0) for f in fields(Experience)}
-            empty["pose"] = empty["pose_next"] = np.zeros((0, 3))
-            return Experience(**empty)
+            return Experience(**_EMPTY)
         return Experience(
             **{
                 f.name: np.concatenate([c[f.name] for c in self._chunks])

@@ -14,15 +14,22 @@ Metrics (``skill/`` namespace; ``<rule>`` is ``paper`` or ``exit_value``):
   outside, beside ``skill/pi_m_success``, on the same ``eval.episodes`` starts;
 * ``skill/exact/<rule>/agreement_*``: the same agreements between the optimal policies of
   the model of M estimated from the experience and of its M';
-  ``skill/exact/stochastic_pairs`` (share of observed ``(s, a)`` with more than one
-  successor), ``skill/exact/stochastic_transitions``, ``skill/exact/mixed_exit_pairs`` (skill
-  pairs that both stay and leave) and ``skill/exact/learned_vs_model_*`` (pi_M vs the
-  model's optimal policy).
+  ``skill/exact/<rule>/learned_q_agreement_*``: pi_M vs the optimal policy of the model's M'
+  built from the learned Q_M; ``skill/exact/learned_vs_model_agreement_*``: pi_M vs the
+  model's optimal policy; ``skill/exact/bellman_residual`` and ``skill/exact/q_gap``: how far
+  Q_M is from solving the model; ``skill/exact/stochastic_pairs`` (share of observed
+  ``(s, a)`` with more than one successor), ``skill/exact/stochastic_transitions`` and
+  ``skill/exact/mixed_exit_pairs`` (skill pairs that both stay and leave);
+* ``skill/baseline/agreement_*`` (with ``reference_train_dir``): pi_M vs the pi_M of another
+  training seed, the agreement that relearning M itself reaches.
+
+:func:`verify_metrics` is the hook for experiment tracking: it returns the metrics dict.
 """
 
 import logging
 import math
 import sys
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -32,11 +39,11 @@ from omegaconf import DictConfig
 
 from pipeline.agents.evaluate import evaluate
 from pipeline.agents.tabular import greedy_policy
-from pipeline.io import atomic_path, load_npz, save_json
+from pipeline.io import atomic_path, save_json
 from pipeline.mdp import RULES
 from pipeline.skills.artefacts import (
     arena_batch,
-    check_meta,
+    load_checked,
     load_q,
     parts,
     without_skill,
@@ -52,14 +59,15 @@ from pipeline.skills.verification import (
 log = logging.getLogger(__name__)
 
 
-def load_inputs(cfg: DictConfig, expected: dict[str, Any], n_states: int, n_actions: int):
+def load_inputs(
+    cfg: DictConfig, expected: dict[str, Any], n_states: int, n_actions: int
+) -> tuple[np.ndarray, Experience, dict[str, np.ndarray]]:
     """Q_M, the experience and Q_M' per rule, every artefact checked (before any work)."""
     _, q_m = load_q(
         Path(cfg.train_dir) / "q_table.npz", without_skill(expected), n_states, n_actions
     )
     path = Path(cfg.extract_dir) / "experience.npz"
-    meta, data = load_npz(path)
-    check_meta(meta, expected, path)
+    _, data = load_checked(path, expected, tuple(f.name for f in fields(Experience)))
     exp = Experience.from_arrays(data)
     rules = list(cfg.retrain_dirs)
     unknown = sorted(set(rules) - set(RULES))
