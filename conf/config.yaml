@@ -6,6 +6,8 @@ defaults:
   - robot: default
   - rf: universal
   - parallel: single
+  - tracking: local
+  - experiment: null
   - _self_
 
 seed: 0                      # drives training starts, exploration and Ray workers
@@ -17,6 +19,9 @@ eval:
   trajectories: 20           # how many of them trajectories.png draws
 
 hydra:
+  callbacks:
+    sweep_summary:                # prints and saves summary.md/.csv of a multirun
+      _target_: pipeline.sweep.SweepSummary
   run:
     dir: ${out_dir}
   sweep:

@@ -33,6 +33,11 @@ def _write_text(path: str | Path, write: Any) -> None:
         write(f)
 
 
+def save_text(path: str | Path, text: str) -> None:
+    """Write ``text``, atomically."""
+    _write_text(path, lambda f: f.write(text))
+
+
 def save_json(path: str | Path, data: Any) -> None:
     """Write ``data`` as indented JSON, atomically."""
     _write_text(path, lambda f: json.dump(data, f, indent=2, sort_keys=True))

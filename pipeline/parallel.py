@@ -15,13 +15,16 @@ round that takes longer than ``round_timeout_s``, fails the job with a clear mes
 
 import logging
 import socket
+import time
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 import ray
-from ray.exceptions import RayActorError
+from ray.exceptions import ActorDiedError, ActorUnavailableError
+from ray.util.placement_group import PlacementGroup, placement_group, remove_placement_group
+from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
 
 from pipeline.agents.discretise import Discretiser
 from pipeline.agents.tabular import Collector, Rollout
@@ -72,15 +75,18 @@ class RayPool:
         self.max_restarts = int(parallel["max_restarts"])
         self.timeout_s = float(parallel["round_timeout_s"])
         self.restarts = 0
-        actor = ray.remote(ArenaWorker).options(
-            num_cpus=float(parallel["cpus_per_worker"]),
-            max_restarts=self.max_restarts,
-            max_task_retries=0,
-            scheduling_strategy="SPREAD",
-        )
+        workers, cpus = int(parallel["workers"]), float(parallel["cpus_per_worker"])
+        self.group = reserve(workers, cpus)
         self.actors = [
-            actor.remote(arena, robot, rf, disc.to_dict(), seed, i, int(parallel["ray_threads"]))
-            for i in range(int(parallel["workers"]))
+            ray.remote(ArenaWorker)
+            .options(
+                num_cpus=cpus,
+                max_restarts=self.max_restarts,
+                max_task_retries=0,
+                scheduling_strategy=PlacementGroupSchedulingStrategy(self.group, i),
+            )
+            .remote(arena, robot, rf, disc.to_dict(), seed, i, int(parallel["ray_threads"]))
+            for i in range(workers)
         ]
         self.copies = len(self.actors) * int(arena["copies"])
 
@@ -93,7 +99,7 @@ class RayPool:
         q_ref = ray.put(q)
         pending = {a.collect.remote(q_ref, epsilon, ticks): i for i, a in enumerate(self.actors)}
         results: list[Rollout | None] = [None] * len(self.actors)
-        failures = [0] * len(self.actors)
+        restarting: set[int] = set()
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1, timeout=self.timeout_s)
             if not ready:
@@ -104,30 +110,55 @@ class RayPool:
             i = pending.pop(ready[0])
             try:
                 results[i] = ray.get(ready[0])
-            except RayActorError as e:
-                failures[i] += 1
-                if failures[i] > self.max_restarts:
-                    raise RuntimeError(
-                        f"Ray arena worker {i} died and could not be recovered "
-                        f"({failures[i] - 1} restarts): {e}"
-                    ) from None
-                self.restarts += 1
-                log.warning(
-                    "Ray arena worker %d died; Ray restarts it and its round is "
-                    "collected again (%d restarts so far)",
-                    i,
-                    self.restarts,
-                )
+            except ActorDiedError as e:  # Ray gave up: no restarts left, or killed for good
+                raise RuntimeError(
+                    f"Ray arena worker {i} died and could not be recovered "
+                    f"(parallel.max_restarts={self.max_restarts}): {str(e).splitlines()[0]}"
+                ) from None
+            except ActorUnavailableError:  # died and being restarted by Ray
+                if i not in restarting:
+                    restarting.add(i)
+                    self.restarts += 1
+                    log.warning(
+                        "Ray arena worker %d died; Ray restarts it and its round is "
+                        "collected again (%d restarts so far)",
+                        i,
+                        self.restarts,
+                    )
+                time.sleep(0.5)
                 pending[self.actors[i].collect.remote(q_ref, epsilon, ticks)] = i
+            else:
+                restarting.discard(i)
         return results  # type: ignore[return-value]
 
     def after_validation(self) -> None:
         """Validation runs in the learner's own batch: nothing to do here."""
 
     def close(self) -> None:
-        """Stop the workers."""
+        """Stop the workers and give their CPUs back."""
         for a in self.actors:
             ray.kill(a)
+        remove_placement_group(self.group)
+
+
+def reserve(workers: int, cpus: float) -> PlacementGroup:
+    """Reserve CPUs for all W workers of a job at once (a placement group, spread over nodes).
+
+    Jobs of a sweep that run as Ray tasks then never hold part of their workers each while
+    waiting for the rest (which would deadlock a small cluster): a job gets all its
+    workers or waits. Refuses a job that the whole cluster could never fit.
+    """
+    total = ray.cluster_resources().get("CPU", 0.0)
+    if workers * cpus > total:
+        raise ValueError(
+            f"parallel.workers={workers} x parallel.cpus_per_worker={cpus} needs "
+            f"{workers * cpus:g} CPUs but the Ray cluster has {total:g}"
+        )
+    group = placement_group([{"CPU": cpus}] * workers, strategy="SPREAD")
+    if not group.wait(timeout_seconds=1):
+        log.info("waiting for %g free Ray CPUs for %d arena workers", workers * cpus, workers)
+        ray.get(group.ready())
+    return group
 
 
 def check_reachable(address: str, timeout_s: float = 3.0) -> None:

@@ -12,6 +12,7 @@ from pipeline.io import load_npz
 from pipeline.stages.train import run
 
 TINY = [
+    "tracking=off",
     "agent.total_steps=4000",
     "arena.copies=8",
     "eval.episodes=16",

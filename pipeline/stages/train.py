@@ -26,6 +26,8 @@ from pipeline.agents.tabular import (
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.io import save_csv, save_figure, save_json, save_npz
 from pipeline.plots import arena_figure, learning_curve_figure, trajectories_figure
+from pipeline.sweep import write_job_summary
+from pipeline.tracking import check_tracking, tracked_run
 
 log = logging.getLogger(__name__)
 
@@ -111,9 +113,10 @@ def train(cfg: DictConfig, batch: ArenaBatch, disc: Discretiser, agent: QLearnin
             pool.close()
 
 
-def run(cfg: DictConfig) -> dict[str, float]:
-    """Train, evaluate and write every artefact of one run; returns its metrics."""
-    batch, disc, agent = build(cfg)
+def train_and_write(
+    cfg: DictConfig, batch: ArenaBatch, disc: Discretiser, agent: QLearningConfig
+) -> dict[str, float]:
+    """Train, evaluate and write every artefact of one run into ``out_dir``."""
     out = Path(cfg.out_dir)
     name = f"{cfg.arena.name}/{cfg.agent.name}/seed {cfg.seed}"
     log.info(
@@ -123,37 +126,35 @@ def run(cfg: DictConfig) -> dict[str, float]:
         batch.copies,
         disc.n_states,
     )
-    try:
-        result = train(cfg, batch, disc, agent)
-        t0 = time.perf_counter()
-        ev = evaluate(
-            batch,
-            greedy_policy(result.q, disc),
-            eval_starts(batch, cfg),
-            record=int(cfg.eval.trajectories),
-        )
-        metrics = {
-            **ev.metrics(),
-            "train/steps": float(result.steps),
-            "train/wall_s": result.wall_s,
-            "eval/wall_s": time.perf_counter() - t0,
-            "perf/steps_per_s": result.steps / result.wall_s,
-        }
-        meta = {
-            "arena": container(cfg.arena),
-            "robot": container(cfg.robot),
-            "rf": container(cfg.rf),
-            "discretisation": disc.to_dict(),
-            "agent": container(cfg.agent),
-            "seed": int(cfg.seed),
-        }
-        save_npz(out / "q_table.npz", meta, q=result.q)
-        save_csv(out / "learning_curve.csv", result.history)
-        save_figure(out / "learning_curve.png", learning_curve_figure(result.history, name))
-        write_figures(out, batch, ev, name)
-        save_json(out / "metrics.json", metrics)
-    finally:
-        batch.close()
+    result = train(cfg, batch, disc, agent)
+    t0 = time.perf_counter()
+    ev = evaluate(
+        batch,
+        greedy_policy(result.q, disc),
+        eval_starts(batch, cfg),
+        record=int(cfg.eval.trajectories),
+    )
+    metrics = {
+        **ev.metrics(),
+        "train/steps": float(result.steps),
+        "train/selected_step": float(result.selected_step),
+        "train/wall_s": result.wall_s,
+        "eval/wall_s": time.perf_counter() - t0,
+        "perf/steps_per_s": result.steps / result.wall_s,
+    }
+    meta = {
+        "arena": container(cfg.arena),
+        "robot": container(cfg.robot),
+        "rf": container(cfg.rf),
+        "discretisation": disc.to_dict(),
+        "agent": container(cfg.agent),
+        "seed": int(cfg.seed),
+    }
+    save_npz(out / "q_table.npz", meta, q=result.q)
+    save_csv(out / "learning_curve.csv", result.history)
+    save_figure(out / "learning_curve.png", learning_curve_figure(result.history, name))
+    write_figures(out, batch, ev, name)
+    save_json(out / "metrics.json", metrics)
     log.info(
         "%s: eval/success_rate %.3f, mean steps %.1f, %.0f steps/s -> %s",
         name,
@@ -162,6 +163,20 @@ def run(cfg: DictConfig) -> dict[str, float]:
         metrics["perf/steps_per_s"],
         out,
     )
+    return metrics
+
+
+def run(cfg: DictConfig) -> dict[str, float]:
+    """One training job: validate everything first, then train inside an MLflow run."""
+    batch, disc, agent = build(cfg)  # config, layout and RF errors stop us here
+    try:
+        check_tracking(cfg.tracking)  # a dead tracking server too, before any work
+        with tracked_run(cfg.tracking, cfg) as tracker:
+            metrics = train_and_write(cfg, batch, disc, agent)
+            tracker.log_outputs(Path(cfg.out_dir))
+    finally:
+        batch.close()
+    write_job_summary(cfg, metrics)
     return metrics
 
 
