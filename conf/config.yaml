@@ -1,6 +1,7 @@
 # urf-pipeline: one universal RF, one learner, many arenas.
 # python -m pipeline.stages.train arena=corridor agent=qlearning seed=0 out_dir=PATH
 defaults:
+  - config_schema          # pipeline/schema.py: types and keys of every group
   - arena: obstacles
   - agent: qlearning
   - robot: default

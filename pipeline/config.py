@@ -30,4 +30,6 @@ def load_group(group: str, name: str) -> dict[str, Any]:
             )
         raise ValueError(f"unknown {group} {name!r}; known: {', '.join(known_options(group))}")
     with path.open() as f:
-        return yaml.safe_load(f)
+        spec = yaml.safe_load(f)
+    spec.pop("defaults", None)  # Hydra's defaults list (schemas), not a value
+    return spec

@@ -10,6 +10,7 @@ from hydra import compose, initialize_config_dir  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
 import pipeline  # noqa: E402,F401  (registers the Gymnasium ids)
+import pipeline.schema  # noqa: E402,F401  (registers the config schemas)
 from pipeline.arena.layout import LayoutError  # noqa: E402
 from pipeline.config import CONF_DIR  # noqa: E402
 

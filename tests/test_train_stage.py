@@ -103,3 +103,35 @@ def test_cli_invalid_layout_is_refused_with_one_line(tmp_path):
     proc = cli("arena.light=[9.0,9.0]", f"out_dir={tmp_path}/x", cwd=tmp_path)
     assert proc.returncode != 0
     assert "error: arena obstacles: light (9.0, 9.0) lies outside the boundary" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("agent.total_steps=abc", "'abc' of type 'str' could not be converted to Integer"),
+        ("agent.alpah=0.1", "Could not override 'agent.alpah'"),
+        ("parallel.workers=two", "'two' of type 'str' could not be converted to Integer"),
+        ("tracking.enabled=maybe", "'maybe' is not a valid bool"),
+    ],
+)
+def test_config_schema_refuses_wrong_types_and_unknown_keys(override, message):
+    with pytest.raises(Exception) as refused:
+        compose_config(override)
+    text = f"{refused.value}\n{refused.value.__cause__}"
+    assert override.split("=")[0] in text  # Hydra names the key
+    assert message in text
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("agent.alpha_start=-0.5", "agent.alpha_start must be in \\[0, 1\\]"),
+        ("agent.total_steps=-1", "agent.total_steps must be >= 1"),
+        ("arena.copies=0", "arena.copies must be >= 1"),
+    ],
+)
+def test_bad_values_are_refused_before_any_work(override, message):
+    from pipeline.stages.train import build
+
+    with pytest.raises(ValueError, match=message):
+        build(compose_config(override))

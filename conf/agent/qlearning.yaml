@@ -1,4 +1,8 @@
 # Tabular Q-learning (the paper's algorithm), the same settings in every arena.
+defaults:
+  - qlearning_schema       # pipeline/schema.py
+  - _self_
+
 name: qlearning
 total_steps: 1000000     # robot-steps over all K copies
 gamma: 0.98

@@ -14,6 +14,7 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+import pipeline.schema  # noqa: F401  (registers the config schemas)
 from pipeline.agents.discretise import Discretiser
 from pipeline.agents.evaluate import Evaluation, evaluate
 from pipeline.agents.tabular import (
