@@ -1,8 +1,23 @@
-"""``python -m pipeline.bench sim [--arena A] [--seconds S] [--threads N]``."""
+"""Benchmarks.
+
+``python -m pipeline.bench sim [--arena A] [--ks 1,16,64,256] [--seconds S] [--threads N]``
+``python -m pipeline.bench scale [--arena A] [--workers 1,2] [--copies K] [--seconds S]``
+"""
 
 import argparse
 
-from pipeline.bench import sim
+from pipeline.bench import scale, sim
+from pipeline.config import load_group
+
+
+def _ints(parser: argparse.ArgumentParser, flag: str, text: str) -> list[int]:
+    try:
+        values = [int(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if not values or min(values) < 1:
+        parser.error(f"{flag} must be comma-separated integers >= 1, got {text!r}")
+    return values
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -19,15 +34,23 @@ def main(argv: list[str] | None = None) -> None:
         default=1,
         help="PyBullet ray-batch threads (1: one core, 0: all cores)",
     )
+    p_scale = sub.add_parser("scale", help="one training job with W = 1, 2 Ray arena workers")
+    p_scale.add_argument("--arena", default="obstacles")
+    p_scale.add_argument("--workers", default="1,2", help="comma-separated W values")
+    p_scale.add_argument("--copies", type=int, default=64, help="K copies per worker")
+    p_scale.add_argument("--seconds", type=float, default=10.0, help="time per measurement")
+    p_scale.add_argument("--round-ticks", type=int, default=50)
     args = parser.parse_args(argv)
+    try:
+        load_group("arena", args.arena)
+    except ValueError as e:
+        parser.error(str(e))
     if args.bench == "sim":
-        try:
-            ks = [int(k) for k in args.ks.split(",")]
-        except ValueError:
-            parser.error(f"--ks must be comma-separated integers, got {args.ks!r}")
-        if any(k < 1 for k in ks) or args.seconds <= 0:
-            parser.error("--ks values must be >= 1 and --seconds > 0")
+        ks = _ints(parser, "--ks", args.ks)
         sim.main(args.arena, ks, args.seconds, args.threads)
+    elif args.bench == "scale":
+        workers = _ints(parser, "--workers", args.workers)
+        scale.main(args.arena, workers, args.copies, args.seconds, args.round_ticks)
 
 
 if __name__ == "__main__":

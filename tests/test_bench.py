@@ -1,0 +1,22 @@
+import subprocess
+import sys
+
+
+def bench(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "pipeline.bench", *args], capture_output=True, text=True, timeout=300
+    )
+
+
+def test_sim_benchmark_prints_its_table():
+    proc = bench("sim", "--ks", "1,4", "--seconds", "0.2")
+    assert proc.returncode == 0, proc.stderr
+    assert "| K | mode | robot-steps/s | x K=1 |" in proc.stdout
+    assert "| 4 | qlearning |" in proc.stdout
+
+
+def test_bench_refuses_an_unknown_arena_and_bad_numbers():
+    proc = bench("sim", "--arena", "maze")
+    assert proc.returncode == 2 and "unknown arena 'maze'; known:" in proc.stderr
+    proc = bench("sim", "--ks", "1,zero")
+    assert proc.returncode == 2 and "--ks must be comma-separated integers" in proc.stderr

@@ -1,0 +1,62 @@
+"""Hydra multirun sweeps, one by one and as Ray tasks, with MLflow runs grouped per sweep."""
+
+import subprocess
+import sys
+
+import pytest
+from mlflow.tracking import MlflowClient
+
+pytestmark = pytest.mark.slow
+
+TINY = [
+    "agent.total_steps=2000",
+    "arena.copies=4",
+    "eval.episodes=4",
+    "eval.trajectories=2",
+    "agent.select_episodes=0",
+]
+
+
+def sweep(tmp_path, *args):
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pipeline.stages.train",
+            "--multirun",
+            *args,
+            *TINY,
+            f"hydra.sweep.dir={tmp_path}/sweep",
+            f"tracking.uri=sqlite:///{tmp_path}/mlflow.db",
+            "out_dir=" + str(tmp_path) + "/runs/${arena.name}-${seed}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp_path,
+    )
+
+
+@pytest.mark.parametrize("launcher", ["basic", "ray"])
+def test_sweep_runs_every_job_and_summarises(tmp_path, launcher):
+    extra = (
+        ["hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2"] if launcher == "ray" else []
+    )
+    proc = sweep(tmp_path, *extra, "arena=open,corridor", "seed=0")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = (tmp_path / "sweep" / "summary.md").read_text()
+    assert (
+        "| 0 | open | qlearning | 0 |" in summary and "| 1 | corridor | qlearning | 0 |" in summary
+    )
+    assert "sweep summary (2 jobs" in proc.stdout
+    assert (tmp_path / "sweep" / "summary.csv").is_file()
+    for name in ("open-0", "corridor-0"):
+        assert (tmp_path / "runs" / name / "metrics.json").is_file()
+
+    client = MlflowClient(f"sqlite:///{tmp_path}/mlflow.db")
+    runs = client.search_runs([client.get_experiment_by_name("urf-study").experiment_id])
+    children = [r for r in runs if r.data.tags.get("is_parent") != "true"]
+    assert sorted(r.data.tags["arena"] for r in children) == ["corridor", "open"]
+    assert {r.info.status for r in children} == {"FINISHED"}
+    assert len({r.data.tags["mlflow.parentRunId"] for r in children}) == 1
+    assert all(r.data.params["arena.name"] == r.data.tags["arena"] for r in children)
