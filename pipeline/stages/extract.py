@@ -21,6 +21,7 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
+import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
 from pipeline.io import save_figure, save_json, save_npz
 from pipeline.mdp import RULES
 from pipeline.skills.artefacts import arena_batch, load_q, parts, without_skill

@@ -17,6 +17,7 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
+import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
 from pipeline.agents.evaluate import evaluate
 from pipeline.agents.tabular import greedy_policy, train_qlearning
 from pipeline.io import save_csv, save_json, save_npz

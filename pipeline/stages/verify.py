@@ -37,6 +37,7 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
+import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
 from pipeline.agents.evaluate import evaluate
 from pipeline.agents.tabular import greedy_policy
 from pipeline.io import atomic_path, save_json
