@@ -53,6 +53,8 @@ def test_threshold_off_the_discretisation_is_refused():
 def test_bad_sensor_indices_are_refused():
     with pytest.raises(ValueError, match=r"skill.sensors \[9\] must lie in \[0, 9\)"):
         Skill.from_dict({"name": "x", "sensors": [9], "threshold": 0.3}, 9)
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['treshold'\]"):
+        Skill.from_dict({"name": "x", "treshold": 0.3}, 9)
     with pytest.raises(ValueError, match="distinct"):
         Skill.from_dict({"name": "x", "sensors": [1, 1], "threshold": 0.3}, 9)
 

@@ -50,7 +50,12 @@ class Skill:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], n_sensors: int) -> "Skill":
         """Build from one ``conf/skill`` mapping; ``sensors: all`` means every ray."""
-        name = str(d["name"])
+        name = str(d.get("name", "?"))
+        unknown = sorted(set(d) - {"name", "sensors", "threshold"})
+        if unknown:
+            raise ValueError(
+                f"skill {name}: unknown key(s) {unknown}; known: name, sensors, threshold"
+            )
         sensors = d.get("sensors", "all")
         ids = tuple(range(n_sensors)) if sensors == "all" else tuple(int(i) for i in sensors)
         if ids and max(ids) >= n_sensors:
@@ -58,6 +63,8 @@ class Skill:
                 f"skill {name}: skill.sensors {list(ids)} must lie in [0, {n_sensors}) "
                 f"(the robot has {n_sensors} proximity rays)"
             )
+        if "threshold" not in d:
+            raise ValueError(f"skill {name}: skill.threshold is missing")
         return cls(name, ids, float(d["threshold"]))
 
     def to_dict(self) -> dict[str, Any]:
