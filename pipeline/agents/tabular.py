@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.agents.discretise import Discretiser
+from pipeline.agents.evaluate import Policy, evaluate
 from pipeline.agents.qlearning import epsilon_greedy, greedy, linear_schedule, q_update
 from pipeline.arena.episodes import ArenaBatch
 
@@ -74,15 +75,13 @@ class Selector:
     training seed, never from the evaluation seed.
     """
 
-    def __init__(self, batch: ArenaBatch, disc: Discretiser, starts: np.ndarray):
+    def __init__(self, batch: ArenaBatch | None, disc: Discretiser, starts: np.ndarray):
         self.batch, self.disc, self.starts = batch, disc, starts
         self.best_score, self.best_q, self.best_step = -1.0, None, 0
         self.scores: list[tuple[int, float]] = []
 
     def offer(self, q: np.ndarray, step: int) -> float:
         """Score the greedy policy of ``q``; keep a copy if it is the best so far."""
-        from pipeline.agents.evaluate import evaluate
-
         score = float(
             evaluate(self.batch, greedy_policy(q, self.disc), self.starts, record=0).success.mean()
         )
@@ -299,6 +298,6 @@ def train_qlearning(
     return learn(pool, disc, batch.robot.n_actions, cfg, selector)
 
 
-def greedy_policy(q: np.ndarray, disc: Discretiser):
+def greedy_policy(q: np.ndarray, disc: Discretiser) -> Policy:
     """The greedy policy of a Q-table as a function observations -> actions."""
     return lambda obs: greedy(q[disc(obs)])

@@ -20,6 +20,7 @@ from pipeline.agents.evaluate import Evaluation, evaluate
 from pipeline.agents.tabular import (
     QLearningConfig,
     Selector,
+    TrainResult,
     greedy_policy,
     learn,
     train_qlearning,
@@ -88,7 +89,9 @@ def write_figures(out: Path, batch: ArenaBatch, ev: Evaluation, title: str) -> N
     )
 
 
-def train(cfg: DictConfig, batch: ArenaBatch, disc: Discretiser, agent: QLearningConfig):
+def train(
+    cfg: DictConfig, batch: ArenaBatch, disc: Discretiser, agent: QLearningConfig
+) -> TrainResult:
     """Q-learning in this process (``parallel.workers=0``) or fed by Ray arena workers."""
     rng = np.random.default_rng(cfg.seed)
     if cfg.parallel.workers == 0:
