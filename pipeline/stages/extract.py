@@ -14,7 +14,6 @@
 """
 
 import logging
-import sys
 from pathlib import Path
 
 import hydra
@@ -28,6 +27,7 @@ from pipeline.skills.artefacts import arena_batch, load_q, parts, without_skill
 from pipeline.skills.experience import Experience, behaviour_policy, record_rollouts
 from pipeline.skills.figures import skill_rf_figure
 from pipeline.skills.rf import SkillRF
+from pipeline.stages import run_or_exit
 
 log = logging.getLogger(__name__)
 
@@ -137,11 +137,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
 @hydra.main(config_path="../../conf", config_name="extract", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    try:
-        run(cfg)
-    except (ValueError, FileNotFoundError) as e:
-        log.error("%s", e)
-        sys.exit(f"error: {e}")
+    run_or_exit(run, cfg)
 
 
 if __name__ == "__main__":

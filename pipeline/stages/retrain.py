@@ -9,7 +9,6 @@ into ``out_dir``: ``q_skill.npz`` (Q_M', with its discretisation, skill and rule
 """
 
 import logging
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +24,7 @@ from pipeline.mdp import RULES
 from pipeline.skills.artefacts import arena_batch, load_checked, parts
 from pipeline.skills.env import SkillEnv
 from pipeline.skills.rf import SkillRF
+from pipeline.stages import run_or_exit
 
 log = logging.getLogger(__name__)
 
@@ -91,11 +91,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
 @hydra.main(config_path="../../conf", config_name="retrain", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    try:
-        run(cfg)
-    except (ValueError, FileNotFoundError) as e:
-        log.error("%s", e)
-        sys.exit(f"error: {e}")
+    run_or_exit(run, cfg)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,6 @@ Writes into ``out_dir``: ``q_table.npz`` (with its discretisation and arena), ``
 """
 
 import logging
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ from pipeline.agents.tabular import (
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.io import save_csv, save_figure, save_json, save_npz
 from pipeline.plots import arena_figure, learning_curve_figure, trajectories_figure
+from pipeline.stages import run_or_exit
 from pipeline.sweep import write_job_summary
 from pipeline.tracking import check_tracking, tracked_run
 
@@ -187,11 +187,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
 @hydra.main(config_path="../../conf", config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> float:
     """Hydra entry point; returns ``eval/success_rate`` (for sweeps)."""
-    try:
-        return run(cfg)["eval/success_rate"]
-    except (ValueError, FileNotFoundError) as e:
-        log.error("%s", e)
-        sys.exit(f"error: {e}")
+    return run_or_exit(run, cfg)["eval/success_rate"]
 
 
 if __name__ == "__main__":

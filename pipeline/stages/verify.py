@@ -28,7 +28,6 @@ Metrics (``skill/`` namespace; ``<rule>`` is ``paper`` or ``exit_value``):
 
 import logging
 import math
-import sys
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -56,6 +55,7 @@ from pipeline.skills.verification import (
     exact_check,
     skill_visits,
 )
+from pipeline.stages import run_or_exit
 
 log = logging.getLogger(__name__)
 
@@ -194,11 +194,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
 @hydra.main(config_path="../../conf", config_name="verify", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    try:
-        run(cfg)
-    except (ValueError, FileNotFoundError) as e:
-        log.error("%s", e)
-        sys.exit(f"error: {e}")
+    run_or_exit(run, cfg)
 
 
 if __name__ == "__main__":
