@@ -4,6 +4,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from omegaconf import DictConfig, OmegaConf
 
 #: The project's Hydra config tree (``conf/`` at the repository root).
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
@@ -33,3 +34,8 @@ def load_group(group: str, name: str) -> dict[str, Any]:
         spec = yaml.safe_load(f)
     spec.pop("defaults", None)  # Hydra's defaults list (schemas), not a value
     return spec
+
+
+def container(node: Any) -> Any:
+    """A resolved plain-Python copy of a config node."""
+    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node

@@ -12,22 +12,18 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from pipeline.agents.discretise import Discretiser
 from pipeline.agents.tabular import QLearningConfig
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.robot import RobotSpec
+from pipeline.config import container
 from pipeline.io import load_npz
 from pipeline.skills.predicate import Skill, skill_states
 
 #: Arena keys that do not change the arena (how many copies run side by side).
 _NOT_LAYOUT = ("copies",)
-
-
-def container(node: Any) -> Any:
-    """A resolved plain-Python copy of a config node."""
-    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 
 
 @dataclass(frozen=True, eq=False)

@@ -7,11 +7,10 @@ Writes into ``out_dir``: ``q_table.npz`` (with its discretisation and arena), ``
 import logging
 import time
 from pathlib import Path
-from typing import Any
 
 import hydra
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 import pipeline.schema  # noqa: F401  (registers the config schemas)
 from pipeline.agents.discretise import Discretiser
@@ -25,6 +24,7 @@ from pipeline.agents.tabular import (
     train_qlearning,
 )
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
+from pipeline.config import container
 from pipeline.io import save_csv, save_figure, save_json, save_npz
 from pipeline.plots import arena_figure, learning_curve_figure, trajectories_figure
 from pipeline.stages import run_or_exit
@@ -32,11 +32,6 @@ from pipeline.sweep import write_job_summary
 from pipeline.tracking import check_tracking, tracked_run
 
 log = logging.getLogger(__name__)
-
-
-def container(node: Any) -> Any:
-    """A resolved plain-Python copy of a config node."""
-    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 
 
 def build(cfg: DictConfig) -> tuple[ArenaBatch, Discretiser, QLearningConfig]:
