@@ -106,6 +106,10 @@ def learning_curve_figure(history: Sequence[dict[str, float]], title: str) -> pl
     steps = [h["step"] for h in history]
     fig, ax = plt.subplots(figsize=(5, 3))
     ax.plot(steps, [h["train/success_rate"] for h in history], label="train/success_rate")
+    greedy = [h.get("train/greedy_success_rate", np.nan) for h in history]
+    if not np.all(np.isnan(greedy)):
+        ax.plot(steps, greedy, "o--", ms=3, label="greedy, validation starts")
+    ax.legend(loc="best", fontsize=7)
     ax.set_xlabel("robot-steps")
     ax.set_ylabel("success rate")
     ax.set_ylim(-0.02, 1.02)
