@@ -186,8 +186,9 @@ class BatchedArena:
             hits = self.client.rayTestBatch(
                 origin, target, numThreads=self.num_threads, collisionFilterMask=OBSTACLE_GROUP
             )
-        body, _, fraction = (np.array(column) for column in list(zip(*hits, strict=True))[:3])
-        dist = np.where(body < 0, self.robot.sensor_range, np.maximum(fraction * reach - r, 0.0))
+        # a hit's fraction of the ray; a miss (body -1) counts as beyond the far end
+        fraction = np.array([h[2] if h[0] >= 0 else 2.0 for h in hits])
+        dist = np.clip(fraction * reach - r, 0.0, self.robot.sensor_range)
         return dist.reshape(len(idx), -1)
 
     def observe(self, idx: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
