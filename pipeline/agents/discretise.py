@@ -55,6 +55,16 @@ class Discretiser:
         return d
 
     @classmethod
+    def from_agent(cls, agent: Mapping[str, Any], n_sensors: int) -> "Discretiser":
+        """The discretisation an agent config (``conf/agent/qlearning.yaml``) asks for."""
+        return cls(
+            tuple(float(e) for e in agent["dist_edges"]),
+            int(agent["angle_bins"]),
+            float(agent["near"]),
+            n_sensors,
+        )
+
+    @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Discretiser":
         """Inverse of :meth:`to_dict`."""
         return cls(

@@ -18,12 +18,7 @@ from pipeline.parallel import RayPool
 def measure(arena: str, workers: int, copies: int, seconds: float, round_ticks: int) -> float:
     """Robot-steps/s of one job with ``workers`` Ray workers of ``copies`` copies each."""
     agent_spec = load_group("agent", "qlearning")
-    disc = Discretiser(
-        tuple(agent_spec["dist_edges"]),
-        agent_spec["angle_bins"],
-        agent_spec["near"],
-        len(load_group("robot", "default")["sensor_angles"]),
-    )
+    disc = Discretiser.from_agent(agent_spec, len(load_group("robot", "default")["sensor_angles"]))
     parallel = {
         "workers": workers,
         "cpus_per_worker": 1,

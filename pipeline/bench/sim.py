@@ -62,9 +62,7 @@ def run_qlearning(batch: ArenaBatch, ticks: int, rng: np.random.Generator) -> in
         "select_episodes": 0,
         "progress_every_s": 1e9,
     }
-    disc = Discretiser(
-        tuple(agent["dist_edges"]), agent["angle_bins"], agent["near"], batch.robot.n_sensors
-    )
+    disc = Discretiser.from_agent(agent, batch.robot.n_sensors)
     return train_qlearning(batch, disc, QLearningConfig.from_dict(agent), rng).steps
 
 

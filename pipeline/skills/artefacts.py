@@ -56,12 +56,7 @@ def parts(cfg: DictConfig) -> Parts:
         raise ValueError(f"agent {cfg.agent.name!r} is not supported by the skill stages")
     agent = QLearningConfig.from_dict(cfg.agent)
     robot = RobotSpec.from_dict(container(cfg.robot))
-    disc = Discretiser(
-        tuple(float(e) for e in cfg.agent.dist_edges),
-        int(cfg.agent.angle_bins),
-        float(cfg.agent.near),
-        robot.n_sensors,
-    )
+    disc = Discretiser.from_agent(cfg.agent, robot.n_sensors)
     skill = Skill.from_dict(container(cfg.skill), robot.n_sensors)
     return Parts(agent, disc, skill, skill_states(skill, disc), robot.n_actions)
 

@@ -47,12 +47,7 @@ def build(cfg: DictConfig) -> tuple[ArenaBatch, Discretiser, QLearningConfig]:
         rf=container(cfg.rf),
         num_threads=int(cfg.parallel.ray_threads),
     )
-    disc = Discretiser(
-        tuple(cfg.agent.dist_edges),
-        int(cfg.agent.angle_bins),
-        float(cfg.agent.near),
-        batch.robot.n_sensors,
-    )
+    disc = Discretiser.from_agent(cfg.agent, batch.robot.n_sensors)
     return batch, disc, agent
 
 
