@@ -12,6 +12,7 @@ defaults:
   - _self_
 
 seed: 0                      # drives training starts, exploration and Ray workers
+resume: false                # agent=dqn: continue from out_dir/checkpoint.pt
 out_dir: artifacts/train/${arena.name}-${agent.name}-seed${seed}
 
 eval:

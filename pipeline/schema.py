@@ -7,7 +7,8 @@ own constructors (:class:`~pipeline.agents.tabular.QLearningConfig`,
 ...), which the train stage builds before Ray or MLflow start.
 
 Imported for its side effect: :func:`register` stores the schemas in Hydra's ConfigStore
-(``config_schema`` for the primary config, ``agent/qlearning_schema`` for the agent).
+(``config_schema`` for the primary config, ``agent/qlearning_schema`` and
+``agent/dqn_schema`` for the agents).
 """
 
 from dataclasses import dataclass, field
@@ -106,6 +107,79 @@ class QLearningSchema:
 
 
 @dataclass
+class DQNNetworkSchema:
+    """``agent.network`` of ``conf/agent/dqn.yaml``."""
+
+    hidden: list[int] = MISSING
+
+
+@dataclass
+class DQNBufferSchema:
+    """``agent.buffer``: the replay buffer."""
+
+    size: int = MISSING
+    batch_size: int = MISSING
+    warmup_frames: int = MISSING
+
+
+@dataclass
+class DQNLossSchema:
+    """``agent.loss``: DQNLoss and the target-net update."""
+
+    double_dqn: bool = True
+    loss_function: str = "smooth_l1"
+    reward_scale: float = 1.0
+    target_tau: float = MISSING
+
+
+@dataclass
+class DQNOptimSchema:
+    """``agent.optim``: Adam."""
+
+    lr: float = MISSING
+    max_grad_norm: float = MISSING
+
+
+@dataclass
+class DQNCollectorSchema:
+    """``agent.collector``: experience collection and the epsilon schedule."""
+
+    ticks_per_batch: int = MISSING
+    frames_per_grad_step: int = MISSING
+    epsilon_start: float = MISSING
+    epsilon_end: float = MISSING
+    epsilon_frames: int = MISSING
+
+
+@dataclass
+class DQNCheckpointSchema:
+    """``agent.checkpoint``."""
+
+    every_steps: int = MISSING
+    replay: bool = True
+
+
+@dataclass
+class DQNSchema:
+    """``conf/agent/dqn.yaml``."""
+
+    name: str = "dqn"
+    total_steps: int = MISSING
+    gamma: float = MISSING
+    torch_threads: int = 1
+    network: DQNNetworkSchema = MISSING
+    buffer: DQNBufferSchema = MISSING
+    loss: DQNLossSchema = MISSING
+    optim: DQNOptimSchema = MISSING
+    collector: DQNCollectorSchema = MISSING
+    checkpoint: DQNCheckpointSchema = MISSING
+    log_every_steps: int = MISSING
+    progress_every_s: float = MISSING
+    select_every_steps: int = MISSING
+    select_episodes: int = MISSING
+
+
+@dataclass
 class ParallelSchema:
     """``conf/parallel/*.yaml``: Ray arena workers."""
 
@@ -151,6 +225,7 @@ class ConfigSchema:
     eval: EvalSchema = field(default_factory=EvalSchema)
     seed: int = 0
     out_dir: str = MISSING
+    resume: bool = False  # continue from out_dir/checkpoint.pt (agents that checkpoint)
 
 
 def register() -> None:
@@ -158,6 +233,7 @@ def register() -> None:
     cs = ConfigStore.instance()
     cs.store(name="config_schema", node=ConfigSchema)
     cs.store(group="agent", name="qlearning_schema", node=QLearningSchema)
+    cs.store(group="agent", name="dqn_schema", node=DQNSchema)
 
 
 register()

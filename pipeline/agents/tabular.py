@@ -80,14 +80,20 @@ class Selector:
         self.best_score, self.best_q, self.best_step = -1.0, None, 0
         self.scores: list[tuple[int, float]] = []
 
-    def offer(self, q: np.ndarray, step: int) -> float:
+    def policy(self, q: Any) -> Policy:
+        """The greedy policy of a snapshot (here a Q-table)."""
+        return greedy_policy(q, self.disc)
+
+    def snapshot(self, q: Any) -> Any:
+        """A copy of ``q`` that later learning does not change."""
+        return q.copy()
+
+    def offer(self, q: Any, step: int) -> float:
         """Score the greedy policy of ``q``; keep a copy if it is the best so far."""
-        score = float(
-            evaluate(self.batch, greedy_policy(q, self.disc), self.starts, record=0).success.mean()
-        )
+        score = float(evaluate(self.batch, self.policy(q), self.starts, record=0).success.mean())
         self.scores.append((step, score))
         if score >= self.best_score:
-            self.best_score, self.best_q, self.best_step = score, q.copy(), step
+            self.best_score, self.best_q, self.best_step = score, self.snapshot(q), step
         return score
 
 

@@ -1,12 +1,14 @@
 """Train one agent in one arena: ``python -m pipeline.stages.train arena=corridor seed=0``.
 
-Writes into ``out_dir``: ``q_table.npz`` (with its discretisation and arena), ``metrics.json``,
-``learning_curve.csv``, ``arena.png`` (Fig. 1) and ``trajectories.png`` (Fig. 2).
+Writes into ``out_dir``: ``q_table.npz`` (with its discretisation and arena; ``agent=dqn``:
+``q_net.pt``, see :mod:`pipeline.agents.dqn_stage`), ``metrics.json``, ``learning_curve.csv``,
+``arena.png`` (Fig. 1) and ``trajectories.png`` (Fig. 2).
 """
 
 import logging
 import time
 from pathlib import Path
+from typing import Any
 
 import hydra
 import numpy as np
@@ -34,19 +36,35 @@ from pipeline.tracking import check_tracking, tracked_run
 log = logging.getLogger(__name__)
 
 
-def build(cfg: DictConfig) -> tuple[ArenaBatch, Discretiser, QLearningConfig]:
-    """Validate the config and build the arena batch and learner settings (fails fast)."""
-    if cfg.agent.name != "qlearning":
-        raise ValueError(
-            f"agent {cfg.agent.name!r} is not supported by this stage yet; use agent=qlearning"
-        )
-    agent = QLearningConfig.from_dict(cfg.agent)
+AGENTS = ("qlearning", "dqn")
+
+
+def build(cfg: DictConfig) -> tuple[ArenaBatch, Discretiser | None, Any]:
+    """Validate the config and build the arena batch and learner settings (fails fast).
+
+    ``agent=qlearning`` gives its discretisation and :class:`QLearningConfig`; ``agent=dqn``
+    no discretisation and a :class:`~pipeline.agents.dqn.DQNConfig`.
+    """
+    if cfg.agent.name not in AGENTS:
+        raise ValueError(f"agent {cfg.agent.name!r} is unknown; use agent=qlearning or agent=dqn")
+    if cfg.agent.name == "dqn":
+        from pipeline.agents.dqn import DQNConfig
+        from pipeline.agents.dqn_train import check_resume
+
+        agent: Any = DQNConfig.from_dict(cfg.agent)
+        check_resume(Path(cfg.out_dir), bool(cfg.resume))
+    else:
+        if cfg.resume:
+            raise ValueError("resume=true needs agent=dqn (Q-learning runs do not checkpoint)")
+        agent = QLearningConfig.from_dict(cfg.agent)
     batch = make_arena_batch(
         container(cfg.arena),
         robot=container(cfg.robot),
         rf=container(cfg.rf),
         num_threads=int(cfg.parallel.ray_threads),
     )
+    if cfg.agent.name == "dqn":
+        return batch, None, agent
     disc = Discretiser.from_agent(cfg.agent, batch.robot.n_sensors)
     return batch, disc, agent
 
@@ -107,27 +125,41 @@ def train(
             pool.close()
 
 
+def run_meta(cfg: DictConfig) -> dict[str, Any]:
+    """The config a trained artefact belongs to (saved beside it)."""
+    return {
+        "arena": container(cfg.arena),
+        "robot": container(cfg.robot),
+        "rf": container(cfg.rf),
+        "agent": container(cfg.agent),
+        "seed": int(cfg.seed),
+    }
+
+
 def train_and_write(
-    cfg: DictConfig, batch: ArenaBatch, disc: Discretiser, agent: QLearningConfig
+    cfg: DictConfig, batch: ArenaBatch, disc: Discretiser | None, agent: Any
 ) -> dict[str, float]:
     """Train, evaluate and write every artefact of one run into ``out_dir``."""
     out = Path(cfg.out_dir)
     name = f"{cfg.arena.name}/{cfg.agent.name}/seed {cfg.seed}"
     log.info(
-        "training %s: %d steps, K=%d copies, %d states",
+        "training %s: %d steps, K=%d copies, %s",
         name,
         agent.total_steps,
         batch.copies,
-        disc.n_states,
+        f"{disc.n_states} states" if disc else "neural Q",
     )
-    result = train(cfg, batch, disc, agent)
+    if disc is None:
+        from pipeline.agents.dqn_stage import train_dqn_run
+
+        policy, result, extra = train_dqn_run(cfg, batch, agent, run_meta(cfg))
+    else:
+        result = train(cfg, batch, disc, agent)
+        policy, extra = greedy_policy(result.q, disc), {}
+        meta = {**run_meta(cfg), "discretisation": disc.to_dict()}
+        save_npz(out / "q_table.npz", meta, q=result.q)
     t0 = time.perf_counter()
-    ev = evaluate(
-        batch,
-        greedy_policy(result.q, disc),
-        eval_starts(batch, cfg),
-        record=int(cfg.eval.trajectories),
-    )
+    ev = evaluate(batch, policy, eval_starts(batch, cfg), record=int(cfg.eval.trajectories))
     metrics = {
         **ev.metrics(),
         "train/steps": float(result.steps),
@@ -135,16 +167,8 @@ def train_and_write(
         "train/wall_s": result.wall_s,
         "eval/wall_s": time.perf_counter() - t0,
         "perf/steps_per_s": result.steps / result.wall_s,
+        **extra,
     }
-    meta = {
-        "arena": container(cfg.arena),
-        "robot": container(cfg.robot),
-        "rf": container(cfg.rf),
-        "discretisation": disc.to_dict(),
-        "agent": container(cfg.agent),
-        "seed": int(cfg.seed),
-    }
-    save_npz(out / "q_table.npz", meta, q=result.q)
     save_csv(out / "learning_curve.csv", result.history)
     save_figure(out / "learning_curve.png", learning_curve_figure(result.history, name))
     write_figures(out, batch, ev, name)

@@ -1,0 +1,366 @@
+"""The DQN training loop: collect a batch, store it, take gradient steps, select, checkpoint.
+
+One straight loop (:func:`learn`) over an experience *source*: :class:`LocalSource` (a
+TorchRL ``Collector`` over the batched env in this process, ``parallel.workers=0``) or
+:class:`~pipeline.agents.dqn_ray.RaySource` (W Ray workers, each a ``Collector`` over its
+own env). Per batch of ``ticks_per_batch x K`` frames (x W): the epsilon schedule advances
+by the frames collected, the transitions go into the replay buffer, and once
+``buffer.warmup_frames`` are stored one gradient step (double DQN, smooth-L1, reward scaled
+by ``loss.reward_scale`` inside the loss only) follows every ``frames_per_grad_step``
+frames, each followed by a soft target update.
+
+Under the universal RF an episode's return is the reward of its last step (eq. 1 pays only
+on termination), so the learning curve reads returns off the ``done`` transitions.
+
+**Checkpoint** (``checkpoint.pt`` in ``out_dir``, atomic, every ``checkpoint.every_steps``
+frames): frame and gradient-step counters, network and target network, Adam state, the
+epsilon module, the replay buffer (``checkpoint.replay``), torch's RNG, the learning curve
+and the policy-selection state. ``resume=true`` continues from it. Lost on resume: the
+episodes running at the checkpoint (every copy starts a fresh episode, from a start
+generator reseeded with ``[seed, frames]``), so a resumed run continues the same learner
+but does not repeat the uninterrupted run's numbers. The file is removed when the run ends.
+"""
+
+import logging
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector
+
+from pipeline.agents.dqn import DQNConfig, Learner, make_learner, make_qnet, net_policy
+from pipeline.agents.evaluate import Policy
+from pipeline.agents.qlearning import linear_schedule
+from pipeline.agents.tabular import Curve, Selector
+from pipeline.arena.episodes import ArenaBatch
+from pipeline.arena.torchrl_env import ArenaTorchEnv, ObsTransform
+from pipeline.io import atomic_path
+
+log = logging.getLogger(__name__)
+
+CHECKPOINT = "checkpoint.pt"
+#: What the replay buffer keeps of a collected transition.
+KEYS = (
+    "observation",
+    "action",
+    ("next", "observation"),
+    ("next", "reward"),
+    ("next", "done"),
+    ("next", "terminated"),
+)
+
+
+@dataclass
+class DQNResult:
+    """The selected network, its learning curve and the scores that selected it."""
+
+    net: torch.nn.Module
+    history: list[dict[str, float]] = field(default_factory=list)
+    selection: list[tuple[int, float]] = field(default_factory=list)
+    selected_step: int = 0
+    steps: int = 0
+    grad_steps: int = 0
+    wall_s: float = 0.0
+    learn_s: float = 0.0  # of wall_s, in gradient steps
+
+
+class NetSelector(Selector):
+    """Policy selection over network snapshots (state dicts) instead of Q-tables."""
+
+    def __init__(self, batch: ArenaBatch | None, net: torch.nn.Module, starts: np.ndarray):
+        super().__init__(batch, None, starts)  # type: ignore[arg-type]
+        self.net, self.transform = net, ObsTransform.for_batch(batch) if batch else None
+
+    def policy(self, q: Any) -> Policy:
+        """Greedy policy of the live network (``q`` is the network)."""
+        return net_policy(q, self.transform)
+
+    def snapshot(self, q: Any) -> Any:
+        """A detached copy of the network's weights."""
+        return {k: v.detach().clone() for k, v in q.state_dict().items()}
+
+
+class LocalSource:
+    """A TorchRL ``Collector`` over one batched env in this process (shares the policy)."""
+
+    def __init__(self, env: ArenaTorchEnv, learner: Learner, cfg: DQNConfig):
+        self.env = env
+        self.collector = Collector(
+            env,
+            learner.explorer,
+            frames_per_batch=cfg.collector_ticks_per_batch * env.arena.copies,
+            total_frames=-1,
+            auto_register_policy_transforms=False,
+        )
+        self.batches = iter(self.collector)
+
+    def next(self, learner: Learner) -> TensorDictBase:
+        """The next batch, collected with the current weights and epsilon."""
+        return next(self.batches)
+
+    def close(self) -> None:
+        """Stop the collector and release the env."""
+        self.collector.shutdown()
+        self.env.close(raise_if_closed=False)
+
+
+def grad_step(learner: Learner, cfg: DQNConfig) -> float:
+    """One Adam step on a replay sample, then a soft target update; returns the loss."""
+    sample = learner.buffer.sample()
+    sample.set(("next", "reward"), sample.get(("next", "reward")) * cfg.loss_reward_scale)
+    loss = learner.loss(sample)["loss"]
+    learner.optim.zero_grad()
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), cfg.optim_max_grad_norm)
+    learner.optim.step()
+    learner.target.step()
+    return float(loss.detach())
+
+
+@dataclass
+class LoopState:
+    """The counters a checkpoint carries besides the TorchRL modules."""
+
+    frames: int = 0
+    grad_steps: int = 0
+    owed: float = 0.0  # gradient steps due but not taken yet (fractional)
+    last_select: int = 0
+    last_checkpoint: int = 0
+    greedy: float = float("nan")
+    loss: float = float("nan")
+    learn_s: float = 0.0
+
+
+def learn(
+    source: Any,
+    learner: Learner,
+    cfg: DQNConfig,
+    selector: NetSelector,
+    out: Path,
+    state: LoopState,
+    curve: Curve,
+    meta: Mapping[str, Any],
+) -> DQNResult:
+    """Train until ``cfg.total_steps`` frames; see the module docstring."""
+    net = learner.net
+    while state.frames < cfg.total_steps:
+        eps = linear_schedule(
+            cfg.collector_epsilon_start,
+            cfg.collector_epsilon_end,
+            state.frames / cfg.collector_epsilon_frames,
+        )
+        learner.egreedy.eps.fill_(eps)
+        data = source.next(learner)
+        n = data.numel()
+        state.frames += n
+        done = data.get(("next", "done")).reshape(-1)
+        curve.episodes(
+            data.get(("next", "reward")).reshape(-1)[done].tolist(),
+            data.get(("next", "reached")).reshape(-1)[done].tolist(),
+        )
+        learner.buffer.extend(data.select(*KEYS).reshape(-1))
+        if len(learner.buffer) >= cfg.buffer_warmup_frames:
+            state.owed += n / cfg.collector_frames_per_grad_step
+            t0 = time.perf_counter()
+            losses = [grad_step(learner, cfg) for _ in range(int(state.owed))]
+            state.learn_s += time.perf_counter() - t0
+            state.grad_steps += len(losses)
+            state.owed -= len(losses)
+            state.loss = float(np.mean(losses)) if losses else state.loss
+        last = state.frames >= cfg.total_steps
+        if cfg.select_episodes and (
+            state.frames - state.last_select >= cfg.select_every_steps or last
+        ):
+            state.last_select = state.frames
+            state.greedy = selector.offer(net, state.frames)
+        before = len(curve.history)
+        curve.point(state.frames, eps, cfg.optim_lr, state.greedy, force=last)
+        if len(curve.history) > before:
+            curve.history[-1].update(
+                {"train/loss": state.loss, "train/grad_steps": float(state.grad_steps)}
+            )
+        if (
+            cfg.checkpoint_every_steps
+            and state.frames - state.last_checkpoint >= cfg.checkpoint_every_steps
+            and not last
+        ):
+            state.last_checkpoint = state.frames
+            save_checkpoint(out / CHECKPOINT, learner, cfg, state, curve, selector, meta)
+    result = DQNResult(
+        net,
+        history=curve.history,
+        selection=selector.scores,
+        selected_step=state.frames,
+        steps=state.frames,
+        grad_steps=state.grad_steps,
+        wall_s=curve.elapsed(),
+        learn_s=state.learn_s,
+    )
+    if selector.best_q is not None:
+        final = make_qnet(net[0].in_features, net[-1].out_features, cfg.network_hidden)
+        final.load_state_dict(selector.best_q)
+        result.net, result.selected_step = final, selector.best_step
+        log.info(
+            "selected the greedy policy of step %d (validation success %.3f)",
+            selector.best_step,
+            selector.best_score,
+        )
+    return result
+
+
+def save_checkpoint(
+    path: Path,
+    learner: Learner,
+    cfg: DQNConfig,
+    state: LoopState,
+    curve: Curve,
+    selector: NetSelector,
+    meta: Mapping[str, Any],
+) -> None:
+    """Write the whole training state to ``path`` atomically (see the module docstring)."""
+    ckpt = {
+        "meta": _comparable(meta),
+        "state": vars(state).copy(),
+        "loss": learner.loss.state_dict(),
+        "optim": learner.optim.state_dict(),
+        "egreedy": learner.egreedy.state_dict(),
+        "buffer": learner.buffer.state_dict() if cfg.checkpoint_replay else None,
+        "torch_rng": torch.get_rng_state(),
+        "history": curve.history,
+        "wall_s": curve.elapsed(),
+        "selector": {
+            "best_score": selector.best_score,
+            "best_q": selector.best_q,
+            "best_step": selector.best_step,
+            "scores": selector.scores,
+        },
+    }
+    with atomic_path(path) as tmp:
+        torch.save(ckpt, tmp)
+    log.info("checkpoint at step %d -> %s", state.frames, path)
+
+
+def _comparable(meta: Mapping[str, Any]) -> dict[str, Any]:
+    """The run config without the keys a resumed run may change (the budget)."""
+    agent = {k: v for k, v in dict(meta.get("agent", {})).items() if k != "total_steps"}
+    return {**meta, "agent": agent}
+
+
+def check_resume(out: Path, resume: bool) -> None:
+    """Refuse ``resume=true`` when ``out`` holds no checkpoint (before any work)."""
+    if resume and not (out / CHECKPOINT).is_file():
+        raise ValueError(
+            f"resume=true but {out / CHECKPOINT} does not exist: run without resume "
+            "(or point out_dir at the interrupted run)"
+        )
+
+
+def load_checkpoint(
+    path: Path,
+    learner: Learner,
+    curve: Curve,
+    selector: NetSelector,
+    meta: Mapping[str, Any],
+) -> LoopState:
+    """Restore what :func:`save_checkpoint` wrote into fresh learner parts.
+
+    Raises:
+        ValueError: if the checkpoint belongs to another config (arena, agent, seed, ...).
+
+    """
+    ckpt = torch.load(path, map_location="cpu", weights_only=False)
+    saved, now = ckpt["meta"], _comparable(meta)
+    differ = sorted(k for k in saved.keys() | now.keys() if saved.get(k) != now.get(k))
+    if differ:
+        raise ValueError(
+            f"resume=true: {path} was written with another {', '.join(differ)} config; "
+            "resume with the same config (only agent.total_steps may change) or run anew"
+        )
+    learner.loss.load_state_dict(ckpt["loss"])
+    learner.optim.load_state_dict(ckpt["optim"])
+    learner.egreedy.load_state_dict(ckpt["egreedy"])
+    if ckpt["buffer"] is not None:
+        learner.buffer.load_state_dict(ckpt["buffer"])
+    torch.set_rng_state(ckpt["torch_rng"])
+    curve.history = ckpt["history"]
+    curve.start -= ckpt["wall_s"]
+    sel = ckpt["selector"]
+    selector.best_score, selector.best_q = sel["best_score"], sel["best_q"]
+    selector.best_step, selector.scores = sel["best_step"], sel["scores"]
+    state = LoopState(**ckpt["state"])
+    curve.last_step = state.frames
+    log.info(
+        "resumed from %s at step %d (%d gradient steps, %d transitions in the replay buffer)",
+        path,
+        state.frames,
+        state.grad_steps,
+        len(learner.buffer),
+    )
+    return state
+
+
+def train_dqn(
+    cfg: DQNConfig,
+    batch: ArenaBatch,
+    specs: Mapping[str, Any],
+    seed: int,
+    out: Path,
+    resume: bool,
+    parallel: Mapping[str, Any] | None = None,
+    meta: Mapping[str, Any] | None = None,
+) -> DQNResult:
+    """Train a DQN; ``batch`` (the caller's arena copies) serves policy selection only.
+
+    Args:
+        cfg: the agent config.
+        batch: arena copies for the greedy validation episodes.
+        specs: ``arena``, ``robot``, ``rf`` config mappings (each source builds its envs).
+        seed: drives torch, the validation starts and the env starts.
+        out: ``out_dir`` (checkpoints).
+        resume: continue from ``out/checkpoint.pt``.
+        parallel: the ``parallel`` group; ``workers > 0`` collects with Ray workers.
+        meta: the run's config record; a checkpoint made under another one is refused
+            (``agent.total_steps`` may differ: a resumed run may get a larger budget).
+
+    """
+    from pipeline.arena.episodes import make_arena_batch
+
+    torch.set_num_threads(cfg.torch_threads)
+    torch.manual_seed(seed)
+    n_obs, n_actions = 2 + batch.robot.n_sensors, batch.robot.n_actions
+    learner = make_learner(n_obs, n_actions, cfg)
+    rng = np.random.default_rng(seed)
+    selector = NetSelector(batch, learner.net, batch.sample_starts(rng, cfg.select_episodes))
+    curve = Curve(cfg, cfg.total_steps)  # type: ignore[arg-type]
+    state = LoopState()
+    if resume:
+        state = load_checkpoint(out / CHECKPOINT, learner, curve, selector, meta or {})
+    env_seed = [seed, state.frames]
+    workers = int((parallel or {}).get("workers", 0))
+    if workers == 0:
+        env = ArenaTorchEnv(
+            make_arena_batch(
+                specs["arena"],
+                robot=specs["robot"],
+                rf=specs["rf"],
+                num_threads=int((parallel or {}).get("ray_threads", 0)),
+            )
+        )
+        env.set_seed(int(np.random.default_rng(env_seed).integers(2**31)))
+        source: Any = LocalSource(env, learner, cfg)
+    else:
+        from pipeline.agents.dqn_ray import RaySource
+
+        source = RaySource(specs, cfg, env_seed, parallel or {})
+        log.info("%d Ray DQN collection workers x %d copies", workers, batch.copies)
+    try:
+        result = learn(source, learner, cfg, selector, out, state, curve, meta or {})
+    finally:
+        source.close()
+    (out / CHECKPOINT).unlink(missing_ok=True)
+    return result
