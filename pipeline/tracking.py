@@ -65,6 +65,9 @@ HTTP_ENV_DEFAULTS = {
 }
 #: Top-level config keys that are not logged as params (where to log is not a parameter).
 EXCLUDED_PARAMS = ("tracking", "hydra")
+#: A DQN run's network file (pipeline.agents.dqn.Q_NET) and its MLflow model name.
+Q_NET_FILE = "q_net.pt"
+Q_NET_MODEL = "q_net"
 #: The resolved config, as an artefact of every run.
 CONFIG_ARTIFACT = "resolved_config.yaml"
 TRUNCATED = "...[truncated]"
@@ -242,9 +245,10 @@ class RunLogger:
 
     """
 
-    def __init__(self, client: Any = None, run_id: str | None = None) -> None:
+    def __init__(self, client: Any = None, run_id: str | None = None, uri: str = "") -> None:
         self._client = client
         self.run_id = run_id
+        self._uri = uri
         self._last_step = 0
         self._last_ms = 0
 
@@ -318,6 +322,7 @@ class RunLogger:
 
         The history from ``learning_curve.csv``, the final metrics from ``metrics.json`` (at
         the history's last step) and every file as an artefact. Missing files are skipped.
+        A DQN's ``q_net.pt`` is also logged as an MLflow model (:meth:`log_q_net`).
         """
         if not self.enabled:
             return
@@ -329,6 +334,42 @@ class RunLogger:
         if final.is_file():
             self.log_metrics(json.loads(final.read_text()))
         self.log_artifacts(out)
+        if (out / Q_NET_FILE).is_file():
+            self.log_q_net(out)
+
+    def log_q_net(self, train_dir: Path | str) -> None:
+        """Log the Q-network of ``train_dir/q_net.pt`` with ``mlflow.pytorch.log_model``.
+
+        The model (name :data:`Q_NET_MODEL`) maps normalised observations (n, 11) float32 to
+        Q-values (n, n_actions); its input example is the observation "light 2 m straight
+        ahead, nothing in sensor range" after the run's observation transform.
+        """
+        if not self.enabled:
+            return
+        import mlflow
+        import mlflow.pytorch
+        import numpy as np
+
+        from pipeline.agents.dqn import load_q_net
+        from pipeline.arena.torchrl_env import ObsTransform
+
+        net, meta = load_q_net(train_dir)
+        transform = ObsTransform.from_dict(meta["obs_transform"])
+        raw = np.array([[2.0, 0.0] + [transform.sensor_range] * transform.n_sensors])
+        mlflow.set_tracking_uri(self._uri)
+        with mlflow.start_run(run_id=self.run_id):
+            mlflow.pytorch.log_model(
+                net,
+                name=Q_NET_MODEL,
+                input_example=transform(raw),
+                pip_requirements=[f"torch=={_torch_version()}"],  # no slow inference
+            )
+
+
+def _torch_version() -> str:
+    import torch
+
+    return torch.__version__.split("+")[0]
 
 
 def _number(text: Any) -> Any:
@@ -516,7 +557,7 @@ def tracked_run(
         client.log_batch(run_id, params=[Param(k, v) for k, v in params.items()])
         client.log_dict(run_id, plain, CONFIG_ARTIFACT)
         log.info("tracking: MLflow run %s in experiment %r at %s", run_id, s.experiment, uri)
-        yield RunLogger(client, run_id)
+        yield RunLogger(client, run_id, uri)
     except BaseException as e:
         status = RunStatus.to_string(
             RunStatus.FAILED if isinstance(e, Exception) else RunStatus.KILLED

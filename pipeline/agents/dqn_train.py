@@ -21,6 +21,7 @@ generator reseeded with ``[seed, frames]``), so a resumed run continues the same
 but does not repeat the uninterrupted run's numbers. The file is removed when the run ends.
 """
 
+import contextlib
 import logging
 import time
 from collections.abc import Mapping
@@ -341,26 +342,33 @@ def train_dqn(
     if resume:
         state = load_checkpoint(out / CHECKPOINT, learner, curve, selector, meta or {})
     env_seed = [seed, state.frames]
-    workers = int((parallel or {}).get("workers", 0))
-    if workers == 0:
-        env = ArenaTorchEnv(
-            make_arena_batch(
-                specs["arena"],
-                robot=specs["robot"],
-                rf=specs["rf"],
-                num_threads=int((parallel or {}).get("ray_threads", 0)),
+    parallel = parallel or {}
+    workers = int(parallel.get("workers", 0))
+    with contextlib.ExitStack() as stack:
+        if workers == 0:
+            env = ArenaTorchEnv(
+                make_arena_batch(
+                    specs["arena"],
+                    robot=specs["robot"],
+                    rf=specs["rf"],
+                    num_threads=int(parallel.get("ray_threads", 0)),
+                )
             )
-        )
-        env.set_seed(int(np.random.default_rng(env_seed).integers(2**31)))
-        source: Any = LocalSource(env, learner, cfg)
-    else:
-        from pipeline.agents.dqn_ray import RaySource
+            env.set_seed(seed_of(env_seed))
+            source: Any = LocalSource(env, learner, cfg)
+        else:
+            from pipeline.agents.dqn_ray import RaySource
+            from pipeline.parallel import ray_session
 
-        source = RaySource(specs, cfg, env_seed, parallel or {})
-        log.info("%d Ray DQN collection workers x %d copies", workers, batch.copies)
-    try:
+            stack.enter_context(ray_session(parallel))
+            source = RaySource(specs, cfg, env_seed, parallel)
+            log.info("%d Ray DQN collection workers x %d copies", workers, batch.copies)
+        stack.callback(source.close)
         result = learn(source, learner, cfg, selector, out, state, curve, meta or {})
-    finally:
-        source.close()
     (out / CHECKPOINT).unlink(missing_ok=True)
     return result
+
+
+def seed_of(entropy: list[int]) -> int:
+    """One 31-bit seed from a list of integers (``numpy.random.SeedSequence``)."""
+    return int(np.random.SeedSequence(entropy).generate_state(1)[0] % 2**31)

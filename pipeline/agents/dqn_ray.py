@@ -1,0 +1,125 @@
+"""Parallel DQN experience with the project's own Ray arena workers (``parallel=ray``).
+
+Choice: not TorchRL's ``RayCollector`` but the project's scheme of :mod:`pipeline.parallel`
+(one PyBullet client of K copies per Ray actor, CPUs reserved in one placement group, the
+same ``parallel.*`` keys). Each :class:`DQNWorker` runs a TorchRL ``Collector`` over its
+own :class:`~pipeline.arena.torchrl_env.ArenaTorchEnv` with its own copy of the acting
+policy (``QValueActor`` + ``EGreedyModule``). A round: the learner ``ray.put``s the
+network weights and epsilon once, every worker collects ``ticks_per_batch x K`` frames.
+
+Rounds are pipelined: as soon as round r arrives the learner starts round r+1 on the
+current weights and only then learns from round r, so collection (on the workers) and
+gradient steps (in the learner) overlap; the acting weights are one round stale. The
+order of operations is fixed, so a seed gives the same numbers.
+"""
+
+from collections.abc import Mapping
+from dataclasses import asdict
+from typing import Any
+
+import ray
+import torch
+from ray.exceptions import RayActorError
+from ray.util.placement_group import remove_placement_group
+from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
+from tensordict import TensorDictBase
+
+from pipeline.agents.dqn import DQNConfig, Learner, make_actor, make_explorer, make_qnet
+from pipeline.arena.episodes import make_arena_batch
+from pipeline.arena.torchrl_env import ArenaTorchEnv
+from pipeline.parallel import reserve
+
+
+class DQNWorker:
+    """A Ray actor: one batched env and a TorchRL ``Collector`` acting with its policy copy."""
+
+    def __init__(
+        self,
+        specs: Mapping[str, Any],
+        agent: Mapping[str, Any],
+        seed: list[int],
+        num_threads: int,
+    ):
+        from torchrl.collectors import Collector
+
+        torch.set_num_threads(1)
+        from pipeline.agents.dqn_train import seed_of
+
+        torch.manual_seed(seed_of([*seed, 1]))
+        cfg = DQNConfig(**agent)
+        batch = make_arena_batch(
+            specs["arena"], robot=specs["robot"], rf=specs["rf"], num_threads=num_threads
+        )
+        env = ArenaTorchEnv(batch)
+        env.set_seed(seed_of(seed))
+        n_actions = batch.robot.n_actions
+        self.net = make_qnet(2 + batch.robot.n_sensors, n_actions, cfg.network_hidden)
+        self.explorer = make_explorer(make_actor(self.net, n_actions), cfg, n_actions)
+        self.collector = Collector(
+            env,
+            self.explorer,
+            frames_per_batch=cfg.collector_ticks_per_batch * batch.copies,
+            total_frames=-1,
+            auto_register_policy_transforms=False,
+        )
+        self.batches = iter(self.collector)
+
+    def collect(self, weights: Mapping[str, torch.Tensor], eps: float) -> TensorDictBase:
+        """One batch acting with ``weights`` and exploration ``eps``."""
+        self.net.load_state_dict(weights)
+        self.explorer[-1].eps.fill_(eps)
+        return next(self.batches)
+
+
+class RaySource:
+    """W :class:`DQNWorker` actors as one experience source (see the module docstring)."""
+
+    def __init__(
+        self,
+        specs: Mapping[str, Any],
+        cfg: DQNConfig,
+        seed: list[int],
+        parallel: Mapping[str, Any],
+    ):
+        workers, cpus = int(parallel["workers"]), float(parallel["cpus_per_worker"])
+        self.timeout_s = float(parallel["round_timeout_s"])
+        self.group = reserve(workers, cpus)
+        agent = asdict(cfg)
+        self.actors = [
+            ray.remote(DQNWorker)
+            .options(
+                num_cpus=cpus,
+                scheduling_strategy=PlacementGroupSchedulingStrategy(self.group, i),
+            )
+            .remote(specs, agent, [*seed, i], int(parallel["ray_threads"]))
+            for i in range(workers)
+        ]
+        self.pending: list[Any] | None = None
+
+    def _launch(self, learner: Learner) -> list[Any]:
+        weights = ray.put({k: v.detach().clone() for k, v in learner.net.state_dict().items()})
+        eps = float(learner.egreedy.eps)
+        return [a.collect.remote(weights, eps) for a in self.actors]
+
+    def next(self, learner: Learner) -> TensorDictBase:
+        """Round r's batches (all workers, concatenated); round r+1 starts before returning."""
+        pending = self.pending or self._launch(learner)
+        try:
+            batches = ray.get(pending, timeout=self.timeout_s)
+        except ray.exceptions.GetTimeoutError:
+            raise RuntimeError(
+                f"no DQN collection round within {self.timeout_s:.0f} s "
+                "(parallel.round_timeout_s); is the cluster overloaded?"
+            ) from None
+        except RayActorError as e:
+            raise RuntimeError(
+                f"a Ray DQN collection worker died: {str(e).splitlines()[0]}"
+            ) from None
+        self.pending = self._launch(learner)
+        return torch.cat(batches, dim=0)
+
+    def close(self) -> None:
+        """Stop the workers and give their CPUs back."""
+        for a in self.actors:
+            ray.kill(a)
+        remove_placement_group(self.group)
