@@ -47,6 +47,7 @@ def train_dqn_run(
     save_q_net(out / Q_NET, result.net, net_meta)
     extra = {
         "train/grad_steps": float(result.grad_steps),
+        "train/replay_size": float(result.replay_size),
         "perf/grad_steps_per_s": result.grad_steps / max(result.learn_s, 1e-9),
         "perf/learn_share": result.learn_s / max(result.wall_s, 1e-9),
     }

@@ -68,6 +68,7 @@ class DQNResult:
     grad_steps: int = 0
     wall_s: float = 0.0
     learn_s: float = 0.0  # of wall_s, in gradient steps
+    replay_size: int = 0  # transitions in the replay buffer at the end
 
 
 class NetSelector(Selector):
@@ -201,6 +202,7 @@ def learn(
         grad_steps=state.grad_steps,
         wall_s=curve.elapsed(),
         learn_s=state.learn_s,
+        replay_size=len(learner.buffer),
     )
     if selector.best_q is not None:
         final = make_qnet(net[0].in_features, net[-1].out_features, cfg.network_hidden)

@@ -1,0 +1,208 @@
+"""The DQN agent: TorchRL env specs, train-stage smoke runs, determinism, resume, bad config."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from conftest import compose_config
+from torchrl.envs.utils import check_env_specs
+
+from pipeline.agents.dqn import load_dqn_policy
+from pipeline.agents.evaluate import evaluate
+from pipeline.arena.episodes import make_arena_batch
+from pipeline.arena.torchrl_env import ArenaTorchEnv
+from pipeline.stages.train import build, eval_starts, run
+
+REPO = Path(__file__).resolve().parents[1]
+ARENAS = ["obstacles", "wall_hole", "corridor", "open"]
+TINY = [
+    "agent=dqn",
+    "tracking=off",
+    "arena.copies=8",
+    "agent.total_steps=2048",
+    "agent.network.hidden=[32,32]",
+    "agent.buffer.size=10000",
+    "agent.buffer.batch_size=64",
+    "agent.buffer.warmup_frames=256",
+    "agent.collector.ticks_per_batch=8",
+    "agent.collector.epsilon_frames=1024",
+    "agent.select_every_steps=1024",
+    "agent.select_episodes=8",
+    "agent.log_every_steps=512",
+    "agent.checkpoint.every_steps=0",
+    "eval.episodes=16",
+    "eval.trajectories=4",
+]
+
+
+@pytest.mark.parametrize("arena", ARENAS)
+def test_torchrl_env_passes_check_env_specs(arena):
+    env = ArenaTorchEnv(make_arena_batch(arena, copies=4), seed=0)
+    try:
+        check_env_specs(env, seed=0)
+        rollout = env.rollout(600, break_when_any_done=False)  # past max_steps: resets happen
+        assert rollout["next", "done"].any()
+        obs = rollout["next", "observation"]
+        assert obs.shape == (4, 600, 11) and obs.abs().max() <= 1.5
+    finally:
+        env.close()
+
+
+def test_partial_reset_restarts_only_the_finished_copies():
+    env = ArenaTorchEnv(make_arena_batch("open", copies=4), seed=1)
+    try:
+        env.reset()
+        env.rand_step()
+        before = env.arena.pose.copy()
+        mask = torch.tensor([True, False, False, True])
+        env.reset(env.full_done_spec.zero().update({"_reset": mask.unsqueeze(-1)}))
+        after = env.arena.pose
+        assert np.array_equal(before[1:3], after[1:3])
+        assert not np.allclose(before[[0, 3]], after[[0, 3]])
+        assert list(env.arena.t) == [0, 1, 1, 0]
+    finally:
+        env.close()
+
+
+def test_train_stage_writes_every_artefact_and_the_loader_reproduces_eval(tmp_path):
+    cfg = compose_config("arena=corridor", f"out_dir={tmp_path}", *TINY)
+    metrics = run(cfg)
+    for name in (
+        "q_net.pt",
+        "metrics.json",
+        "learning_curve.csv",
+        "learning_curve.png",
+        "arena.png",
+        "trajectories.png",
+    ):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert not (tmp_path / "checkpoint.pt").exists()
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert saved == pytest.approx(metrics)
+    for key in (
+        "eval/success_rate",
+        "eval/mean_return",
+        "eval/mean_steps",
+        "train/steps",
+        "train/wall_s",
+        "perf/steps_per_s",
+        "perf/grad_steps_per_s",
+        "train/grad_steps",
+    ):
+        assert key in saved
+    assert saved["train/steps"] == 2048 and saved["eval/episodes"] == 16
+    # 4 gradient steps per batch of 64 frames, from the 4th batch (256 frames stored) on
+    assert saved["train/grad_steps"] == 29 * 4
+    meta = torch.load(tmp_path / "q_net.pt", weights_only=True)["meta"]
+    assert meta["arena"]["name"] == "corridor" and meta["hidden"] == [32, 32]
+    assert meta["obs_transform"] == {"kind": "scale", "k_max": 6.0, "sensor_range": 1.0, "n_sensors": 9}
+    policy = load_dqn_policy(tmp_path)
+    batch, _, _ = build(cfg)
+    try:
+        actions = policy(np.zeros((5, 11), np.float32))
+        assert actions.shape == (5,) and set(actions) <= {0, 1, 2}
+        ev = evaluate(batch, policy, eval_starts(batch, cfg), record=0)
+        assert ev.success.mean() == saved["eval/success_rate"]
+        assert ev.steps.mean() == saved["eval/mean_steps"]
+    finally:
+        batch.close()
+
+
+def q_net_state(path):
+    return torch.load(path / "q_net.pt", weights_only=True)["state_dict"]
+
+
+def test_same_seed_same_numbers(tmp_path):
+    a = run(compose_config(f"out_dir={tmp_path}/a", "seed=3", *TINY))
+    b = run(compose_config(f"out_dir={tmp_path}/b", "seed=3", *TINY))
+    sa, sb = q_net_state(tmp_path / "a"), q_net_state(tmp_path / "b")
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    for key in ("eval/mean_steps", "eval/mean_return", "train/grad_steps", "train/selected_step"):
+        assert a[key] == b[key]
+    curve_a = (tmp_path / "a/learning_curve.csv").read_text().splitlines()
+    curve_b = (tmp_path / "b/learning_curve.csv").read_text().splitlines()
+    loss = curve_a[0].split(",").index("train/loss")
+    assert [r.split(",")[loss] for r in curve_a] == [r.split(",")[loss] for r in curve_b]
+
+
+def cli(*args, cwd):
+    return subprocess.run(
+        [sys.executable, "-m", "pipeline.stages.train", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
+
+
+@pytest.mark.slow
+def test_a_killed_run_resumes_from_its_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    args = [*TINY, f"out_dir={out}", "arena=open", "agent.checkpoint.every_steps=512"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pipeline.stages.train", *args, "agent.total_steps=10000000"],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / "checkpoint.pt").is_file():
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.2)
+        time.sleep(1.0)  # a later checkpoint may replace it (atomically)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    ckpt = torch.load(out / "checkpoint.pt", weights_only=False)
+    frames = ckpt["state"]["frames"]
+    assert frames >= 512 and len(ckpt["history"]) >= 1
+    assert not (out / "metrics.json").exists()
+    total = frames + 1024
+    metrics = run(compose_config(*args, "resume=true", f"agent.total_steps={total}"))
+    assert metrics["train/steps"] == total  # the step counter carried on
+    assert metrics["train/replay_size"] == total  # ... and so did the replay buffer
+    assert metrics["train/grad_steps"] > ckpt["state"]["grad_steps"]
+    assert not (out / "checkpoint.pt").exists()
+
+
+def test_resume_without_a_checkpoint_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="resume=true but .*checkpoint.pt does not exist"):
+        build(compose_config(*TINY, f"out_dir={tmp_path}", "resume=true"))
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("agent.total_steps=-1", r"agent.total_steps must be > 0, got -1"),
+        ("agent.gamma=1.0", r"agent.gamma must be in \[0, 1\)"),
+        ("agent.collector.epsilon_end=1.5", r"agent.collector.epsilon_end must be in \[0, 1\]"),
+        ("agent.loss.loss_function=huber", r"agent.loss.loss_function must be one of"),
+        ("agent.network.hidden=[]", r"agent.network.hidden must list positive layer widths"),
+    ],
+)
+def test_bad_values_are_refused_before_any_work(override, message):
+    with pytest.raises(ValueError, match=message):
+        build(compose_config("agent=dqn", override))
+
+
+def test_unknown_key_is_refused_by_the_schema():
+    with pytest.raises(Exception) as refused:
+        compose_config("agent=dqn", "agent.buffer.sise=10")
+    assert "agent.buffer.sise" in f"{refused.value}\n{refused.value.__cause__}"
+
+
+def test_cli_refuses_a_bad_value_with_one_line(tmp_path):
+    proc = cli("agent=dqn", "agent.total_steps=-5", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    assert proc.returncode != 0
+    assert "error: agent.total_steps must be > 0, got -5" in proc.stderr
+    assert "training" not in proc.stderr and not (tmp_path / "x" / "q_net.pt").exists()
