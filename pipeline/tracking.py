@@ -363,6 +363,7 @@ class RunLogger:
                 name=Q_NET_MODEL,
                 input_example=transform(raw),
                 pip_requirements=[f"torch=={_torch_version()}"],  # no slow inference
+                serialization_format="pickle",  # torch.export rejects the example batch
             )
 
 

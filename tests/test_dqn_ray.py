@@ -1,0 +1,58 @@
+"""DQN with real Ray collection workers (parallel=ray) and a real MLflow store."""
+
+import pytest
+import ray
+import torch
+from conftest import compose_config
+from test_dqn import TINY
+
+from pipeline.stages.train import run
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module", autouse=True)
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+RAY = [*TINY, "parallel=ray", "parallel.workers=2", "parallel.round_timeout_s=120"]
+
+
+def test_two_ray_workers_feed_one_learner_and_a_seed_repeats(tmp_path):
+    a = run(compose_config(*RAY, f"out_dir={tmp_path}/a", "arena=open"))
+    # 2 workers x 8 copies x 8 ticks = 128 frames per round
+    assert a["train/steps"] == 2048 and a["train/replay_size"] == 2048
+    assert a["train/grad_steps"] > 0 and (tmp_path / "a/q_net.pt").is_file()
+    b = run(compose_config(*RAY, f"out_dir={tmp_path}/b", "arena=open"))
+    sa = torch.load(tmp_path / "a/q_net.pt", weights_only=True)["state_dict"]
+    sb = torch.load(tmp_path / "b/q_net.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    assert a["eval/mean_steps"] == b["eval/mean_steps"]
+
+
+def test_the_network_is_logged_as_an_mlflow_model(tmp_path):
+    import mlflow
+    from mlflow.tracking import MlflowClient
+
+    uri = f"sqlite:///{tmp_path}/mlflow.db"
+    overrides = [o for o in TINY if o != "tracking=off"]
+    cfg = compose_config(
+        *overrides, "tracking=local", f"tracking.uri={uri}", "tracking.experiment=dqn-test",
+        f"out_dir={tmp_path}/out", "arena=open",
+    )
+    run(cfg)
+    client = MlflowClient(tracking_uri=uri)
+    exp = client.get_experiment_by_name("dqn-test")
+    (finished,) = client.search_runs([exp.experiment_id])
+    assert finished.info.status == "FINISHED"
+    artefacts = {f.path for f in client.list_artifacts(finished.info.run_id)}
+    assert {"q_net.pt", "metrics.json", "trajectories.png"} <= artefacts
+    mlflow.set_tracking_uri(uri)
+    models = mlflow.search_logged_models(experiment_ids=[exp.experiment_id], output_format="list")
+    (model,) = [m for m in models if m.name == "q_net"]
+    assert model.source_run_id == finished.info.run_id
+    net = mlflow.pytorch.load_model(model.model_uri)
+    assert net(torch.zeros(2, 11)).shape == (2, 3)
