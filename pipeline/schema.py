@@ -130,6 +130,7 @@ class DQNLossSchema:
     loss_function: str = "smooth_l1"
     reward_scale: float = 1.0
     target_tau: float = MISSING
+    n_steps: int = 1
 
 
 @dataclass

@@ -102,7 +102,12 @@ def test_train_stage_writes_every_artefact_and_the_loader_reproduces_eval(tmp_pa
     assert saved["train/grad_steps"] == 29 * 4
     meta = torch.load(tmp_path / "q_net.pt", weights_only=True)["meta"]
     assert meta["arena"]["name"] == "corridor" and meta["hidden"] == [32, 32]
-    assert meta["obs_transform"] == {"kind": "scale", "k_max": 6.0, "sensor_range": 1.0, "n_sensors": 9}
+    assert meta["obs_transform"] == {
+        "kind": "scale",
+        "k_max": 6.0,
+        "sensor_range": 1.0,
+        "n_sensors": 9,
+    }
     policy = load_dqn_policy(tmp_path)
     batch, _, _ = build(cfg)
     try:

@@ -40,8 +40,12 @@ def test_the_network_is_logged_as_an_mlflow_model(tmp_path):
     uri = f"sqlite:///{tmp_path}/mlflow.db"
     overrides = [o for o in TINY if o != "tracking=off"]
     cfg = compose_config(
-        *overrides, "tracking=local", f"tracking.uri={uri}", "tracking.experiment=dqn-test",
-        f"out_dir={tmp_path}/out", "arena=open",
+        *overrides,
+        "tracking=local",
+        f"tracking.uri={uri}",
+        "tracking.experiment=dqn-test",
+        f"out_dir={tmp_path}/out",
+        "arena=open",
     )
     run(cfg)
     client = MlflowClient(tracking_uri=uri)

@@ -20,6 +20,7 @@ loss:                      # torchrl DQNLoss(delay_value=True, double_dqn=...)
   loss_function: smooth_l1
   reward_scale: 0.01       # the loss sees reward * reward_scale (+100 -> 1); metrics use eq. 1 as is
   target_tau: 0.005        # SoftUpdate of the target net after every gradient step
+  n_steps: 1               # n-step returns (torchrl MultiStep in the collector); 1: one-step TD
 optim:                     # Adam
   lr: 0.001
   max_grad_norm: 10.0

@@ -43,6 +43,7 @@ class DQNConfig:
     loss_loss_function: str
     loss_reward_scale: float
     loss_target_tau: float
+    loss_n_steps: int
     optim_lr: float
     optim_max_grad_norm: float
     collector_ticks_per_batch: int
@@ -69,6 +70,7 @@ class DQNConfig:
             "collector_frames_per_grad_step",
             "collector_epsilon_frames",
             "loss_reward_scale",
+            "loss_n_steps",
         )
         for name in positive:
             _require(getattr(self, name) > 0, name, "must be > 0", getattr(self, name))
@@ -124,6 +126,26 @@ def _require(ok: bool, name: str, what: str, value: Any) -> None:
 
 
 _BLOCKS = ("network", "buffer", "loss", "optim", "collector", "checkpoint")
+
+
+def make_collector(env: Any, policy: Any, cfg: DQNConfig) -> Any:
+    """A TorchRL ``Collector`` of ``ticks_per_batch x K`` frames per batch, forever.
+
+    With ``loss.n_steps > 1`` a ``MultiStep`` post-processor turns each transition into an
+    n-step one (discounted reward sum, the observation n steps on, ``steps_to_next_obs``
+    for the discount of the bootstrap), cut at episode ends and at the batch's end.
+    """
+    from torchrl.collectors import Collector
+    from torchrl.data.postprocs import MultiStep
+
+    return Collector(
+        env,
+        policy,
+        frames_per_batch=cfg.collector_ticks_per_batch * env.batch_size[0],
+        total_frames=-1,
+        postproc=MultiStep(cfg.gamma, cfg.loss_n_steps) if cfg.loss_n_steps > 1 else None,
+        auto_register_policy_transforms=False,
+    )
 
 
 def make_qnet(n_obs: int, n_actions: int, hidden: tuple[int, ...]) -> MLP:

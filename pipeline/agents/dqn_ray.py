@@ -24,7 +24,14 @@ from ray.util.placement_group import remove_placement_group
 from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
 from tensordict import TensorDictBase
 
-from pipeline.agents.dqn import DQNConfig, Learner, make_actor, make_explorer, make_qnet
+from pipeline.agents.dqn import (
+    DQNConfig,
+    Learner,
+    make_actor,
+    make_collector,
+    make_explorer,
+    make_qnet,
+)
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.torchrl_env import ArenaTorchEnv
 from pipeline.parallel import reserve
@@ -40,8 +47,6 @@ class DQNWorker:
         seed: list[int],
         num_threads: int,
     ):
-        from torchrl.collectors import Collector
-
         torch.set_num_threads(1)
         from pipeline.agents.dqn_train import seed_of
 
@@ -55,13 +60,7 @@ class DQNWorker:
         n_actions = batch.robot.n_actions
         self.net = make_qnet(2 + batch.robot.n_sensors, n_actions, cfg.network_hidden)
         self.explorer = make_explorer(make_actor(self.net, n_actions), cfg, n_actions)
-        self.collector = Collector(
-            env,
-            self.explorer,
-            frames_per_batch=cfg.collector_ticks_per_batch * batch.copies,
-            total_frames=-1,
-            auto_register_policy_transforms=False,
-        )
+        self.collector = make_collector(env, self.explorer, cfg)
         self.batches = iter(self.collector)
 
     def collect(self, weights: Mapping[str, torch.Tensor], eps: float) -> TensorDictBase:

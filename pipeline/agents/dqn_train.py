@@ -32,9 +32,15 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDictBase
-from torchrl.collectors import Collector
 
-from pipeline.agents.dqn import DQNConfig, Learner, make_learner, make_qnet, net_policy
+from pipeline.agents.dqn import (
+    DQNConfig,
+    Learner,
+    make_collector,
+    make_learner,
+    make_qnet,
+    net_policy,
+)
 from pipeline.agents.evaluate import Policy
 from pipeline.agents.qlearning import linear_schedule
 from pipeline.agents.tabular import Curve, Selector
@@ -54,6 +60,7 @@ KEYS = (
     ("next", "done"),
     ("next", "terminated"),
 )
+N_STEP_KEYS = ("steps_to_next_obs",)  # with loss.n_steps > 1
 
 
 @dataclass
@@ -92,13 +99,7 @@ class LocalSource:
 
     def __init__(self, env: ArenaTorchEnv, learner: Learner, cfg: DQNConfig):
         self.env = env
-        self.collector = Collector(
-            env,
-            learner.explorer,
-            frames_per_batch=cfg.collector_ticks_per_batch * env.arena.copies,
-            total_frames=-1,
-            auto_register_policy_transforms=False,
-        )
+        self.collector = make_collector(env, learner.explorer, cfg)
         self.batches = iter(self.collector)
 
     def next(self, learner: Learner) -> TensorDictBase:
@@ -165,7 +166,8 @@ def learn(
             data.get(("next", "reward")).reshape(-1)[done].tolist(),
             data.get(("next", "reached")).reshape(-1)[done].tolist(),
         )
-        learner.buffer.extend(data.select(*KEYS).reshape(-1))
+        keys = KEYS + N_STEP_KEYS if cfg.loss_n_steps > 1 else KEYS
+        learner.buffer.extend(data.select(*keys).reshape(-1))
         if len(learner.buffer) >= cfg.buffer_warmup_frames:
             state.owed += n / cfg.collector_frames_per_grad_step
             t0 = time.perf_counter()
