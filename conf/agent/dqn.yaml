@@ -12,7 +12,7 @@ torch_threads: 1           # torch intra-op threads of the learner (tiny net; co
 network:                   # torchrl.modules.MLP: 11 -> hidden -> n_actions
   hidden: [128, 128]
 buffer:                    # torchrl ReplayBuffer(LazyTensorStorage), uniform sampling
-  size: 200000             # transitions kept
+  size: 400000             # transitions kept (the whole default run)
   batch_size: 256
   warmup_frames: 10000     # no gradient step before this many frames are stored
 loss:                      # torchrl DQNLoss(delay_value=True, double_dqn=...)
@@ -20,7 +20,7 @@ loss:                      # torchrl DQNLoss(delay_value=True, double_dqn=...)
   loss_function: smooth_l1
   reward_scale: 0.01       # the loss sees reward * reward_scale (+100 -> 1); metrics use eq. 1 as is
   target_tau: 0.005        # SoftUpdate of the target net after every gradient step
-  n_steps: 1               # n-step returns (torchrl MultiStep in the collector); 1: one-step TD
+  n_steps: 3               # n-step returns (torchrl MultiStep in the collector); 1: one-step TD
 optim:                     # Adam
   lr: 0.001
   max_grad_norm: 10.0

@@ -2,11 +2,12 @@
 
 ``python -m pipeline.bench sim [--arena A] [--ks 1,16,64,256] [--seconds S] [--threads N]``
 ``python -m pipeline.bench scale [--arena A] [--workers 1,2] [--copies K] [--seconds S]``
+``python -m pipeline.bench dqn [--arena A] [--workers 0,1,2] [--seconds S]``
 """
 
 import argparse
 
-from pipeline.bench import scale, sim
+from pipeline.bench import dqn, scale, sim
 from pipeline.config import load_group
 
 
@@ -40,6 +41,10 @@ def main(argv: list[str] | None = None) -> None:
     p_scale.add_argument("--copies", type=int, default=64, help="K copies per worker")
     p_scale.add_argument("--seconds", type=float, default=10.0, help="time per measurement")
     p_scale.add_argument("--round-ticks", type=int, default=50)
+    p_dqn = sub.add_parser("dqn", help="DQN frames/s and gradient steps/s, W = 0, 1, 2")
+    p_dqn.add_argument("--arena", default="obstacles")
+    p_dqn.add_argument("--workers", default="0,1,2", help="comma-separated W (0: in-process)")
+    p_dqn.add_argument("--seconds", type=float, default=10.0, help="time per measurement")
     args = parser.parse_args(argv)
     try:
         load_group("arena", args.arena)
@@ -51,6 +56,14 @@ def main(argv: list[str] | None = None) -> None:
     elif args.bench == "scale":
         workers = _ints(parser, "--workers", args.workers)
         scale.main(args.arena, workers, args.copies, args.seconds, args.round_ticks)
+    elif args.bench == "dqn":
+        try:
+            workers = [int(v) for v in args.workers.split(",")]
+        except ValueError:
+            workers = [-1]
+        if min(workers) < 0:
+            parser.error(f"--workers must be comma-separated integers >= 0, got {args.workers!r}")
+        dqn.main(args.arena, workers, args.seconds)
 
 
 if __name__ == "__main__":
