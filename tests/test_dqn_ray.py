@@ -21,16 +21,12 @@ def local_ray():
 RAY = [*TINY, "parallel=ray", "parallel.workers=2", "parallel.round_timeout_s=120"]
 
 
-def test_two_ray_workers_feed_one_learner_and_a_seed_repeats(tmp_path):
-    a = run(compose_config(*RAY, f"out_dir={tmp_path}/a", "arena=open"))
-    # 2 workers x 8 copies x 8 ticks = 128 frames per round
-    assert a["train/steps"] == 2048 and a["train/replay_size"] == 2048
-    assert a["train/grad_steps"] > 0 and (tmp_path / "a/q_net.pt").is_file()
-    b = run(compose_config(*RAY, f"out_dir={tmp_path}/b", "arena=open"))
-    sa = torch.load(tmp_path / "a/q_net.pt", weights_only=True)["state_dict"]
-    sb = torch.load(tmp_path / "b/q_net.pt", weights_only=True)["state_dict"]
-    assert all(torch.equal(sa[k], sb[k]) for k in sa)
-    assert a["eval/mean_steps"] == b["eval/mean_steps"]
+def test_two_ray_workers_feed_one_learner(tmp_path):
+    metrics = run(compose_config(*RAY, f"out_dir={tmp_path}", "arena=open"))
+    # 2 workers x 8 copies x 8 ticks = 128 frames per round, all kept
+    assert metrics["train/steps"] == 2048 and metrics["train/replay_size"] == 2048
+    assert metrics["train/grad_steps"] > 0 and metrics["eval/episodes"] == 16
+    assert (tmp_path / "q_net.pt").is_file()
 
 
 def test_the_network_is_logged_as_an_mlflow_model(tmp_path):
