@@ -42,6 +42,33 @@ def compose_config(*overrides: str):
         return compose("config", overrides=list(overrides))
 
 
+TRAIN_OUTPUTS = ("metrics.json", "learning_curve.csv", "learning_curve.png", "arena.png")
+TRAIN_METRICS = (
+    "eval/success_rate",
+    "eval/mean_return",
+    "eval/mean_steps",
+    "train/steps",
+    "train/wall_s",
+    "perf/steps_per_s",
+)
+
+
+def check_train_outputs(out: Path, metrics: dict, model: str, keys: tuple = ()) -> dict:
+    """Assert the train stage wrote every artefact (``model``: the agent's own) and metric.
+
+    Returns the saved ``metrics.json``.
+    """
+    import json
+
+    for name in (model, *TRAIN_OUTPUTS, "trajectories.png"):
+        assert (out / name).stat().st_size > 0, name
+    saved = json.loads((out / "metrics.json").read_text())
+    assert saved == pytest.approx(metrics)
+    for key in (*TRAIN_METRICS, *keys):
+        assert key in saved, key
+    return saved
+
+
 def config_group(group: str, option: str) -> dict:
     """One composed config group as a plain dict (defaults lists resolved)."""
     cfg = compose_config(f"{group}={option}")

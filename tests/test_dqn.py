@@ -1,6 +1,5 @@
 """The DQN agent: TorchRL env specs, train-stage smoke runs, determinism, resume, bad config."""
 
-import json
 import os
 import signal
 import subprocess
@@ -11,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import compose_config
+from conftest import check_train_outputs, compose_config
+from test_train_stage import cli
 from torchrl.envs.utils import check_env_specs
 
 from pipeline.agents.dqn import load_dqn_policy
@@ -73,30 +73,9 @@ def test_partial_reset_restarts_only_the_finished_copies():
 
 def test_train_stage_writes_every_artefact_and_the_loader_reproduces_eval(tmp_path):
     cfg = compose_config("arena=corridor", f"out_dir={tmp_path}", *TINY)
-    metrics = run(cfg)
-    for name in (
-        "q_net.pt",
-        "metrics.json",
-        "learning_curve.csv",
-        "learning_curve.png",
-        "arena.png",
-        "trajectories.png",
-    ):
-        assert (tmp_path / name).stat().st_size > 0, name
+    keys = ("perf/grad_steps_per_s", "train/grad_steps", "train/replay_size")
+    saved = check_train_outputs(tmp_path, run(cfg), "q_net.pt", keys)
     assert not (tmp_path / "checkpoint.pt").exists()
-    saved = json.loads((tmp_path / "metrics.json").read_text())
-    assert saved == pytest.approx(metrics)
-    for key in (
-        "eval/success_rate",
-        "eval/mean_return",
-        "eval/mean_steps",
-        "train/steps",
-        "train/wall_s",
-        "perf/steps_per_s",
-        "perf/grad_steps_per_s",
-        "train/grad_steps",
-    ):
-        assert key in saved
     assert saved["train/steps"] == 2048 and saved["eval/episodes"] == 16
     # 4 gradient steps per batch of 64 frames, from the 4th batch (256 frames stored) on
     assert saved["train/grad_steps"] == 29 * 4
@@ -135,17 +114,6 @@ def test_same_seed_same_numbers(tmp_path):
     curve_b = (tmp_path / "b/learning_curve.csv").read_text().splitlines()
     loss = curve_a[0].split(",").index("train/loss")
     assert [r.split(",")[loss] for r in curve_a] == [r.split(",")[loss] for r in curve_b]
-
-
-def cli(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "pipeline.stages.train", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
-    )
 
 
 @pytest.mark.slow

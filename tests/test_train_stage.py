@@ -1,16 +1,18 @@
 """The train stage end to end on a tiny budget, through Hydra."""
 
-import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import compose_config
+from conftest import check_train_outputs, compose_config
 
 from pipeline.io import load_npz
 from pipeline.stages.train import run
 
+REPO = Path(__file__).resolve().parents[1]
 TINY = [
     "tracking=off",
     "agent.total_steps=4000",
@@ -27,27 +29,7 @@ config = compose_config
 
 def test_train_run_writes_every_artefact(tmp_path):
     cfg = config("arena=corridor", f"out_dir={tmp_path}", *TINY)
-    metrics = run(cfg)
-    for name in (
-        "q_table.npz",
-        "metrics.json",
-        "learning_curve.csv",
-        "arena.png",
-        "trajectories.png",
-        "learning_curve.png",
-    ):
-        assert (tmp_path / name).stat().st_size > 0, name
-    saved = json.loads((tmp_path / "metrics.json").read_text())
-    assert saved == pytest.approx(metrics)
-    for key in (
-        "eval/success_rate",
-        "eval/mean_return",
-        "eval/mean_steps",
-        "train/steps",
-        "train/wall_s",
-        "perf/steps_per_s",
-    ):
-        assert key in saved
+    saved = check_train_outputs(tmp_path, run(cfg), "q_table.npz")
     assert saved["train/steps"] == 4000 and saved["eval/episodes"] == 16
     meta, arrays = load_npz(tmp_path / "q_table.npz")
     assert arrays["q"].shape == (20480, 3)
@@ -72,6 +54,7 @@ def cli(*args, cwd):
         capture_output=True,
         text=True,
         timeout=300,
+        env={**os.environ, "PYTHONPATH": str(REPO)},  # this checkout, not another install
     )
 
 
