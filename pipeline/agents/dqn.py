@@ -128,22 +128,48 @@ def _require(ok: bool, name: str, what: str, value: Any) -> None:
 _BLOCKS = ("network", "buffer", "loss", "optim", "collector", "checkpoint")
 
 
+class NStep(torch.nn.Module):
+    """TorchRL's ``MultiStep``, then ``("next", "terminated")`` taken at the window's end.
+
+    ``MultiStep`` shifts the next observation up to n steps on (cutting the window at an
+    episode end) but leaves the done keys where they were, while ``DQNLoss`` bootstraps
+    unless ``("next", "terminated")`` is set: a window that ends on the light would
+    bootstrap from the terminal observation. Here ``terminated`` is read at the last step
+    of each window, so such a target is the discounted reward alone. ``done`` is left as
+    collected (one per finished episode; the learning curve counts episodes with it).
+    """
+
+    def __init__(self, gamma: float, n_steps: int):
+        super().__init__()
+        from torchrl.data.postprocs import MultiStep
+
+        self.multi_step = MultiStep(gamma, n_steps)
+
+    def forward(self, data: Any) -> Any:
+        """Post-process one collected batch ``[K, T]``."""
+        data = self.multi_step(data)
+        steps = data.get("steps_to_next_obs").reshape(data.shape)
+        last = torch.arange(data.shape[-1]).expand(data.shape) + steps - 1
+        terminated = data.get(("next", "terminated")).reshape(data.shape)
+        data.set(("next", "terminated"), terminated.gather(-1, last).unsqueeze(-1))
+        return data
+
+
 def make_collector(env: Any, policy: Any, cfg: DQNConfig) -> Any:
     """A TorchRL ``Collector`` of ``ticks_per_batch x K`` frames per batch, forever.
 
-    With ``loss.n_steps > 1`` a ``MultiStep`` post-processor turns each transition into an
-    n-step one (discounted reward sum, the observation n steps on, ``steps_to_next_obs``
+    With ``loss.n_steps > 1`` an :class:`NStep` post-processor turns each transition into
+    an n-step one (discounted reward sum, the observation n steps on, ``steps_to_next_obs``
     for the discount of the bootstrap), cut at episode ends and at the batch's end.
     """
     from torchrl.collectors import Collector
-    from torchrl.data.postprocs import MultiStep
 
     return Collector(
         env,
         policy,
         frames_per_batch=cfg.collector_ticks_per_batch * env.batch_size[0],
         total_frames=-1,
-        postproc=MultiStep(cfg.gamma, cfg.loss_n_steps) if cfg.loss_n_steps > 1 else None,
+        postproc=NStep(cfg.gamma, cfg.loss_n_steps) if cfg.loss_n_steps > 1 else None,
         auto_register_policy_transforms=False,
     )
 

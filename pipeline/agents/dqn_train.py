@@ -41,16 +41,15 @@ from pipeline.agents.dqn import (
     make_qnet,
     net_policy,
 )
+from pipeline.agents.dqn_checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
 from pipeline.agents.evaluate import Policy
 from pipeline.agents.qlearning import linear_schedule
 from pipeline.agents.tabular import Curve, Selector
 from pipeline.arena.episodes import ArenaBatch
 from pipeline.arena.torchrl_env import ArenaTorchEnv, ObsTransform
-from pipeline.io import atomic_path
 
 log = logging.getLogger(__name__)
 
-CHECKPOINT = "checkpoint.pt"
 #: What the replay buffer keeps of a collected transition.
 KEYS = (
     "observation",
@@ -125,6 +124,32 @@ def grad_step(learner: Learner, cfg: DQNConfig) -> float:
     return float(loss.detach())
 
 
+def store(data: TensorDictBase, learner: Learner, cfg: DQNConfig, curve: Curve) -> int:
+    """Put a collected batch into the replay buffer and note its finished episodes.
+
+    Returns the number of frames in the batch.
+    """
+    done = data.get(("next", "done")).reshape(-1)
+    curve.episodes(
+        data.get(("next", "reward")).reshape(-1)[done].tolist(),
+        data.get(("next", "reached")).reshape(-1)[done].tolist(),
+    )
+    keys = KEYS + N_STEP_KEYS if cfg.loss_n_steps > 1 else KEYS
+    learner.buffer.extend(data.select(*keys).reshape(-1))
+    return data.numel()
+
+
+def learn_from_replay(learner: Learner, cfg: DQNConfig, state: "LoopState", frames: int) -> None:
+    """The gradient steps that ``frames`` new frames are owed (one per frames_per_grad_step)."""
+    state.owed += frames / cfg.collector_frames_per_grad_step
+    t0 = time.perf_counter()
+    losses = [grad_step(learner, cfg) for _ in range(int(state.owed))]
+    state.learn_s += time.perf_counter() - t0
+    state.grad_steps += len(losses)
+    state.owed -= len(losses)
+    state.loss = float(np.mean(losses)) if losses else state.loss
+
+
 @dataclass
 class LoopState:
     """The counters a checkpoint carries besides the TorchRL modules."""
@@ -158,24 +183,10 @@ def learn(
             state.frames / cfg.collector_epsilon_frames,
         )
         learner.egreedy.eps.fill_(eps)
-        data = source.next(learner)
-        n = data.numel()
+        n = store(source.next(learner), learner, cfg, curve)
         state.frames += n
-        done = data.get(("next", "done")).reshape(-1)
-        curve.episodes(
-            data.get(("next", "reward")).reshape(-1)[done].tolist(),
-            data.get(("next", "reached")).reshape(-1)[done].tolist(),
-        )
-        keys = KEYS + N_STEP_KEYS if cfg.loss_n_steps > 1 else KEYS
-        learner.buffer.extend(data.select(*keys).reshape(-1))
         if len(learner.buffer) >= cfg.buffer_warmup_frames:
-            state.owed += n / cfg.collector_frames_per_grad_step
-            t0 = time.perf_counter()
-            losses = [grad_step(learner, cfg) for _ in range(int(state.owed))]
-            state.learn_s += time.perf_counter() - t0
-            state.grad_steps += len(losses)
-            state.owed -= len(losses)
-            state.loss = float(np.mean(losses)) if losses else state.loss
+            learn_from_replay(learner, cfg, state, n)
         last = state.frames >= cfg.total_steps
         if cfg.select_episodes and (
             state.frames - state.last_select >= cfg.select_every_steps or last
@@ -218,97 +229,6 @@ def learn(
     return result
 
 
-def save_checkpoint(
-    path: Path,
-    learner: Learner,
-    cfg: DQNConfig,
-    state: LoopState,
-    curve: Curve,
-    selector: NetSelector,
-    meta: Mapping[str, Any],
-) -> None:
-    """Write the whole training state to ``path`` atomically (see the module docstring)."""
-    ckpt = {
-        "meta": _comparable(meta),
-        "state": vars(state).copy(),
-        "loss": learner.loss.state_dict(),
-        "optim": learner.optim.state_dict(),
-        "egreedy": learner.egreedy.state_dict(),
-        "buffer": learner.buffer.state_dict() if cfg.checkpoint_replay else None,
-        "torch_rng": torch.get_rng_state(),
-        "history": curve.history,
-        "wall_s": curve.elapsed(),
-        "selector": {
-            "best_score": selector.best_score,
-            "best_q": selector.best_q,
-            "best_step": selector.best_step,
-            "scores": selector.scores,
-        },
-    }
-    with atomic_path(path) as tmp:
-        torch.save(ckpt, tmp)
-    log.info("checkpoint at step %d -> %s", state.frames, path)
-
-
-def _comparable(meta: Mapping[str, Any]) -> dict[str, Any]:
-    """The run config without the keys a resumed run may change (the budget)."""
-    agent = {k: v for k, v in dict(meta.get("agent", {})).items() if k != "total_steps"}
-    return {**meta, "agent": agent}
-
-
-def check_resume(out: Path, resume: bool) -> None:
-    """Refuse ``resume=true`` when ``out`` holds no checkpoint (before any work)."""
-    if resume and not (out / CHECKPOINT).is_file():
-        raise ValueError(
-            f"resume=true but {out / CHECKPOINT} does not exist: run without resume "
-            "(or point out_dir at the interrupted run)"
-        )
-
-
-def load_checkpoint(
-    path: Path,
-    learner: Learner,
-    curve: Curve,
-    selector: NetSelector,
-    meta: Mapping[str, Any],
-) -> LoopState:
-    """Restore what :func:`save_checkpoint` wrote into fresh learner parts.
-
-    Raises:
-        ValueError: if the checkpoint belongs to another config (arena, agent, seed, ...).
-
-    """
-    ckpt = torch.load(path, map_location="cpu", weights_only=False)
-    saved, now = ckpt["meta"], _comparable(meta)
-    differ = sorted(k for k in saved.keys() | now.keys() if saved.get(k) != now.get(k))
-    if differ:
-        raise ValueError(
-            f"resume=true: {path} was written with another {', '.join(differ)} config; "
-            "resume with the same config (only agent.total_steps may change) or run anew"
-        )
-    learner.loss.load_state_dict(ckpt["loss"])
-    learner.optim.load_state_dict(ckpt["optim"])
-    learner.egreedy.load_state_dict(ckpt["egreedy"])
-    if ckpt["buffer"] is not None:
-        learner.buffer.load_state_dict(ckpt["buffer"])
-    torch.set_rng_state(ckpt["torch_rng"])
-    curve.history = ckpt["history"]
-    curve.start -= ckpt["wall_s"]
-    sel = ckpt["selector"]
-    selector.best_score, selector.best_q = sel["best_score"], sel["best_q"]
-    selector.best_step, selector.scores = sel["best_step"], sel["scores"]
-    state = LoopState(**ckpt["state"])
-    curve.last_step = state.frames
-    log.info(
-        "resumed from %s at step %d (%d gradient steps, %d transitions in the replay buffer)",
-        path,
-        state.frames,
-        state.grad_steps,
-        len(learner.buffer),
-    )
-    return state
-
-
 def train_dqn(
     cfg: DQNConfig,
     batch: ArenaBatch,
@@ -344,7 +264,7 @@ def train_dqn(
     curve = Curve(cfg, cfg.total_steps)  # type: ignore[arg-type]
     state = LoopState()
     if resume:
-        state = load_checkpoint(out / CHECKPOINT, learner, curve, selector, meta or {})
+        state = LoopState(**load_checkpoint(out / CHECKPOINT, learner, curve, selector, meta or {}))
     env_seed = [seed, state.frames]
     parallel = parallel or {}
     workers = int(parallel.get("workers", 0))

@@ -49,7 +49,7 @@ def build(cfg: DictConfig) -> tuple[ArenaBatch, Discretiser | None, Any]:
         raise ValueError(f"agent {cfg.agent.name!r} is unknown; use agent=qlearning or agent=dqn")
     if cfg.agent.name == "dqn":
         from pipeline.agents.dqn import DQNConfig
-        from pipeline.agents.dqn_train import check_resume
+        from pipeline.agents.dqn_checkpoint import check_resume
 
         agent: Any = DQNConfig.from_dict(cfg.agent)
         check_resume(Path(cfg.out_dir), bool(cfg.resume))
