@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 import torch
 from conftest import check_train_outputs, compose_config
+from tensordict import TensorDict
 from test_train_stage import cli
 from torchrl.envs.utils import check_env_specs
 
-from pipeline.agents.dqn import load_dqn_policy
+from pipeline.agents.dqn import NStep, load_dqn_policy
 from pipeline.agents.evaluate import evaluate
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.torchrl_env import ArenaTorchEnv
@@ -69,6 +70,32 @@ def test_partial_reset_restarts_only_the_finished_copies():
         assert list(env.arena.t) == [0, 1, 1, 0]
     finally:
         env.close()
+
+
+def test_n_step_windows_that_reach_an_episode_end_do_not_bootstrap():
+    # one copy, 6 ticks; the episode ends (at the light) at t=3, a new one starts at t=4
+    done = torch.tensor([[0, 0, 0, 1, 0, 0]], dtype=torch.bool).unsqueeze(-1)
+    reward = torch.tensor([[0.0, 0.0, 0.0, 100.0, 0.0, 0.0]]).unsqueeze(-1)
+    data = TensorDict(
+        {
+            "observation": torch.arange(6.0).reshape(1, 6, 1),
+            "next": {
+                "observation": torch.arange(1.0, 7.0).reshape(1, 6, 1),
+                "reward": reward,
+                "done": done,
+                "terminated": done.clone(),
+            },
+        },
+        batch_size=[1, 6],
+    )
+    out = NStep(0.5, 3)(data)
+    assert out["steps_to_next_obs"].squeeze(-1).tolist() == [[3, 3, 2, 1, 2, 1]]
+    assert out["next", "observation"].squeeze(-1).tolist() == [[3.0, 4.0, 4.0, 4.0, 6.0, 6.0]]
+    assert out["next", "reward"].squeeze(-1).tolist() == [[0.0, 25.0, 50.0, 100.0, 0.0, 0.0]]
+    # windows ending on the terminal step are terminal; the first ends at t=2 (not terminal)
+    terminated = out["next", "terminated"].squeeze(-1).tolist()
+    assert terminated == [[False, True, True, True, False, False]]
+    assert out["next", "done"].squeeze(-1).tolist() == done.squeeze(-1).tolist()
 
 
 def test_train_stage_writes_every_artefact_and_the_loader_reproduces_eval(tmp_path):
