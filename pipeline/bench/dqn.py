@@ -18,9 +18,17 @@ from typing import Any
 
 import numpy as np
 import ray
+import torch
 
 from pipeline.agents.dqn import DQNConfig, make_learner
-from pipeline.agents.dqn_train import KEYS, LocalSource, LoopState, NetSelector, learn
+from pipeline.agents.dqn_train import (
+    KEYS,
+    LocalSource,
+    LoopState,
+    NetSelector,
+    grad_step,
+    learn,
+)
 from pipeline.agents.tabular import Curve
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.torchrl_env import ArenaTorchEnv
@@ -60,7 +68,8 @@ def train_rates(
     """(frames/s, gradient steps/s) of the real training loop for about ``seconds``.
 
     The workers are started and the replay buffer filled to ``buffer.warmup_frames``
-    before the clock starts.
+    before the clock starts; the budget is sized from ``guess`` (frames/s of collection)
+    and the time of 20 gradient steps.
     """
     learner = make_learner(11, 3, cfg)
     source = _source(workers, specs, cfg, learner)
@@ -70,6 +79,11 @@ def train_rates(
             data = source.next(learner)
             learner.buffer.extend(data.select(*KEYS).reshape(-1))
             warm += data.numel()
+        t0 = time.perf_counter()
+        for _ in range(20):
+            grad_step(learner, cfg)
+        grad_s = (time.perf_counter() - t0) / 20
+        guess = 1 / (1 / guess + grad_s / cfg.collector_frames_per_grad_step)
         budget = warm + int(seconds * guess)
         cfg = replace(cfg, total_steps=budget, select_episodes=0, checkpoint_every_steps=0)
         state = LoopState(frames=warm)
@@ -90,13 +104,14 @@ def main(arena: str, workers: list[int], seconds: float) -> None:
         "rf": load_group("rf", "universal"),
     }
     cfg = replace(DQNConfig.from_dict(load_group("agent", "dqn")), progress_every_s=1e9)
+    torch.set_num_threads(cfg.torch_threads)  # as the train stage
     rows = []
     if max(workers) > 0:
         ray.init(num_cpus=max(workers) + 1, include_dashboard=False, log_to_driver=False)
     try:
         for w in workers:
             collect = collect_rate(w, specs, cfg, seconds)
-            frames, grads = train_rates(w, specs, cfg, seconds, guess=collect / 3)
+            frames, grads = train_rates(w, specs, cfg, seconds, guess=collect)
             rows.append((w, collect, frames, grads))
             print(
                 f"  W={w}: collect {collect:,.0f} frames/s, train {frames:,.0f} frames/s, "
