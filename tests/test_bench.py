@@ -20,3 +20,12 @@ def test_bench_refuses_an_unknown_arena_and_bad_numbers():
     assert proc.returncode == 2 and "unknown arena 'maze'; known:" in proc.stderr
     proc = bench("sim", "--ks", "1,zero")
     assert proc.returncode == 2 and "--ks must be comma-separated integers" in proc.stderr
+
+
+def test_dqn_benchmark_prints_its_table():
+    proc = bench("dqn", "--workers", "0", "--seconds", "0.3")
+    assert proc.returncode == 0, proc.stderr
+    assert "| W workers | collect frames/s | x in-process | train frames/s |" in proc.stdout
+    assert "| in-process | " in proc.stdout and "grad steps/s" in proc.stdout
+    proc = bench("dqn", "--workers", "0,-1")
+    assert proc.returncode == 2 and "--workers must be comma-separated integers >= 0" in proc.stderr

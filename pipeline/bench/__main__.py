@@ -7,7 +7,7 @@
 
 import argparse
 
-from pipeline.bench import dqn, scale, sim
+from pipeline.bench import scale, sim
 from pipeline.config import load_group
 
 
@@ -63,6 +63,8 @@ def main(argv: list[str] | None = None) -> None:
             workers = [-1]
         if min(workers) < 0:
             parser.error(f"--workers must be comma-separated integers >= 0, got {args.workers!r}")
+        from pipeline.bench import dqn  # imports torch and TorchRL: only when asked for
+
         dqn.main(args.arena, workers, args.seconds)
 
 

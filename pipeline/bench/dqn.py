@@ -122,6 +122,7 @@ def main(arena: str, workers: list[int], seconds: float) -> None:
         if ray.is_initialized():
             ray.shutdown()
     base = rows[0]
+    first = "in-process" if base[0] == 0 else f"W={base[0]}"
     k = specs["arena"]["copies"]
     print(
         f"\narena {arena}, K={k} copies per worker, {cfg.collector_ticks_per_batch} ticks per "
@@ -129,7 +130,8 @@ def main(arena: str, workers: list[int], seconds: float) -> None:
         f"{cfg.collector_frames_per_grad_step} frames\n"
     )
     print(
-        "| W workers | collect frames/s | x first | train frames/s | x first | grad steps/s |\n"
+        f"| W workers | collect frames/s | x {first} | train frames/s | x {first} "
+        "| grad steps/s |\n"
         "|---|---|---|---|---|---|"
     )
     for w, collect, frames, grads in rows:
