@@ -206,3 +206,9 @@ def test_cli_refuses_a_bad_value_with_one_line(tmp_path):
     assert proc.returncode != 0
     assert "error: agent.total_steps must be > 0, got -5" in proc.stderr
     assert "training" not in proc.stderr and not (tmp_path / "x" / "q_net.pt").exists()
+
+
+def test_the_dqn_experiment_selects_the_neural_agent():
+    cfg = compose_config("experiment=dqn")
+    assert cfg.agent.name == "dqn" and cfg.out_dir == "artifacts/train/obstacles-dqn-seed0"
+    assert cfg.agent.loss.n_steps == 3 and cfg.resume is False
