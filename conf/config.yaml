@@ -8,8 +8,8 @@ defaults:
   - rf: universal
   - parallel: single
   - tracking: local
-  - experiment: null
   - _self_
+  - experiment: null       # conf/experiment/: changes on top of all of the above
 
 seed: 0                      # drives training starts, exploration and Ray workers
 out_dir: artifacts/train/${arena.name}-${agent.name}-seed${seed}

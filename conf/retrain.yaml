@@ -8,12 +8,14 @@ defaults:
   - robot: default
   - rf: universal
   - skill: near_obstacle
+  - tracking: local         # MLflow: one run per stage job (tracking=off: none)
   - _self_
+  - experiment: null       # conf/experiment/: changes on top of all of the above
 
 seed: 0                      # drives starts and exploration of the Q-learner on M'
 rule: exit_value             # exit reward: paper (eq. 3, Q_M(s, a)) or exit_value (r + gamma V_M(s'))
-extract_dir: artifacts/extract/${arena.name}-${skill.name}-seed${seed}   # holds skill_rf.npz
-out_dir: artifacts/retrain/${arena.name}-${skill.name}-${rule}-seed${seed}
+extract_dir: artifacts/extract/${arena.name}-${agent.name}-${skill.name}-seed${seed}   # holds skill_rf.npz
+out_dir: artifacts/retrain/${arena.name}-${agent.name}-${skill.name}-${rule}-seed${seed}
 
 agent:
   select_episodes: 0

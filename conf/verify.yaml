@@ -7,18 +7,20 @@ defaults:
   - robot: default
   - rf: universal
   - skill: near_obstacle
+  - tracking: local         # MLflow: one run per stage job (tracking=off: none)
   - _self_
+  - experiment: null       # conf/experiment/: changes on top of all of the above
 
 seed: 0
 train_dir: artifacts/train/${arena.name}-${agent.name}-seed${seed}       # q_table.npz (pi_M)
-extract_dir: artifacts/extract/${arena.name}-${skill.name}-seed${seed}   # skill_rf.npz, experience.npz
+extract_dir: artifacts/extract/${arena.name}-${agent.name}-${skill.name}-seed${seed}   # skill_rf.npz, experience.npz
 retrain_dirs:                                                            # q_skill.npz per rule (pi_M')
-  paper: artifacts/retrain/${arena.name}-${skill.name}-paper-seed${seed}
-  exit_value: artifacts/retrain/${arena.name}-${skill.name}-exit_value-seed${seed}
+  paper: artifacts/retrain/${arena.name}-${agent.name}-${skill.name}-paper-seed${seed}
+  exit_value: artifacts/retrain/${arena.name}-${agent.name}-${skill.name}-exit_value-seed${seed}
 # optional: q_table.npz of pi_M from another training seed -> skill/baseline/agreement_*, how
 # far two runs of the same learner on M itself agree on the skill (the ceiling of learning)
 reference_train_dir: null
-out_dir: artifacts/verify/${arena.name}-${skill.name}-seed${seed}
+out_dir: artifacts/verify/${arena.name}-${agent.name}-${skill.name}-seed${seed}
 
 eval:                        # the same starts as train's evaluation (conf/config.yaml)
   episodes: 200

@@ -116,3 +116,39 @@ def learning_curve_figure(history: Sequence[dict[str, float]], title: str) -> pl
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
     return fig
+
+
+def transfer_figure(
+    matrix: dict[str, dict[str, dict[str, float]]],
+    trained_in: Sequence[str],
+    evaluated_in: Sequence[str],
+    episodes: int,
+) -> plt.Figure:
+    """Heat maps, one per agent: success rate of the policy trained in row i, run in column j.
+
+    ``matrix`` is ``{agent: {trained_in: {evaluated_in: rate}}}``; the framed cells are the
+    arena each policy was trained in.
+    """
+    agents = list(matrix)
+    fig, axes = plt.subplots(
+        1,
+        len(agents),
+        figsize=(1.2 + 1.3 * len(evaluated_in) * len(agents), 0.9 + 0.9 * len(trained_in)),
+        squeeze=False,
+    )
+    for ax, agent in zip(axes[0], agents, strict=True):
+        rates = np.array([[matrix[agent][i][j] for j in evaluated_in] for i in trained_in])
+        image = ax.imshow(rates, vmin=0.0, vmax=1.0, cmap="RdYlGn")
+        for (i, j), rate in np.ndenumerate(rates):
+            ax.text(j, i, f"{rate:.2f}", ha="center", va="center", fontsize=9)
+        for i, name in enumerate(trained_in):
+            if name in evaluated_in:
+                j = list(evaluated_in).index(name)
+                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, lw=2, ec="black"))
+        ax.set_xticks(range(len(evaluated_in)), evaluated_in, rotation=30, ha="right")
+        ax.set_yticks(range(len(trained_in)), trained_in)
+        ax.set_xlabel("evaluated in")
+        ax.set_ylabel("trained in")
+        ax.set_title(f"{agent}: success rate ({episodes} starts)", fontsize=9)
+    fig.colorbar(image, ax=axes[0].tolist(), shrink=0.8)
+    return fig

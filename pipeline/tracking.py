@@ -313,20 +313,22 @@ class RunLogger:
             raise FileNotFoundError(f"output directory {out_dir} not found: nothing to upload")
         self._client.log_artifacts(self.run_id, str(out_dir))
 
-    def log_outputs(self, out_dir: Path | str) -> None:
-        """Log what the train stage wrote to ``out_dir``.
+    def log_outputs(self, out_dir: Path | str, metrics_file: str | None = "metrics.json") -> None:
+        """Log what a stage wrote to ``out_dir``.
 
-        The history from ``learning_curve.csv``, the final metrics from ``metrics.json`` (at
-        the history's last step) and every file as an artefact. Missing files are skipped.
+        The history from ``learning_curve.csv``, the final metrics from ``metrics_file``
+        (flat JSON, at the history's last step; None: no such file) and every file as an
+        artefact. Missing files are skipped.
         """
         if not self.enabled:
             return
         out = Path(out_dir)
-        curve, final = out / "learning_curve.csv", out / "metrics.json"
+        curve = out / "learning_curve.csv"
         if curve.is_file():
             with curve.open(newline="") as f:
                 self.log_history(list(csv.DictReader(f)))
-        if final.is_file():
+        final = out / metrics_file if metrics_file else None
+        if final is not None and final.is_file():
             self.log_metrics(json.loads(final.read_text()))
         self.log_artifacts(out)
 

@@ -3,7 +3,8 @@
 import logging
 import sys
 from collections.abc import Callable
-from typing import TypeVar
+from pathlib import Path
+from typing import Any, TypeVar
 
 from omegaconf import DictConfig
 
@@ -21,3 +22,37 @@ def run_or_exit(run: Callable[[DictConfig], T], cfg: DictConfig) -> T:
     except (ValueError, FileNotFoundError) as e:
         log.error("%s", e)
         sys.exit(f"error: {e}")
+
+
+def run_name(cfg: DictConfig, stage: str) -> str:
+    """``<stage>-<arena>-<agent>[-<skill>][-<rule>]-seed<seed>``: the MLflow run name."""
+    parts = [stage]
+    for key in ("arena", "agent", "skill"):
+        node = cfg.get(key)
+        if node is not None and "name" in node:
+            parts.append(str(node.name))
+    if "rule" in cfg:
+        parts.append(str(cfg.rule))
+    return "-".join(parts) + (f"-seed{cfg.seed}" if "seed" in cfg else "")
+
+
+def tracked_stage(
+    run: Callable[[DictConfig], T], stage: str, metrics_file: str | None = "metrics.json"
+) -> Callable[[DictConfig], T]:
+    """``run`` inside one MLflow run (``cfg.tracking``) that logs ``out_dir`` when it ends.
+
+    The tracking store is checked before ``run`` starts, so a dead server stops the stage
+    before any work; the run is tagged ``stage`` and named by :func:`run_name`.
+    """
+    from pipeline.tracking import check_tracking, tracked_run
+
+    def tracked(cfg: DictConfig) -> Any:
+        check_tracking(cfg.tracking)
+        with tracked_run(
+            cfg.tracking, cfg, tags={"stage": stage}, run_name=run_name(cfg, stage)
+        ) as tracker:
+            result = run(cfg)
+            tracker.log_outputs(Path(cfg.out_dir), metrics_file)
+        return result
+
+    return tracked

@@ -27,7 +27,7 @@ from pipeline.skills.artefacts import arena_batch, load_q, parts, without_skill
 from pipeline.skills.experience import Experience, behaviour_policy, record_rollouts
 from pipeline.skills.figures import skill_rf_figure
 from pipeline.skills.rf import SkillRF
-from pipeline.stages import run_or_exit
+from pipeline.stages import run_or_exit, tracked_stage
 
 log = logging.getLogger(__name__)
 
@@ -137,7 +137,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
 @hydra.main(config_path="../../conf", config_name="extract", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    run_or_exit(run, cfg)
+    run_or_exit(tracked_stage(run, "extract"), cfg)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from pipeline.mdp import RULES
 from pipeline.skills.artefacts import arena_batch, load_checked, parts
 from pipeline.skills.env import SkillEnv
 from pipeline.skills.rf import SkillRF
-from pipeline.stages import run_or_exit
+from pipeline.stages import run_or_exit, tracked_stage
 
 log = logging.getLogger(__name__)
 
@@ -91,7 +91,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
 @hydra.main(config_path="../../conf", config_name="retrain", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    run_or_exit(run, cfg)
+    run_or_exit(tracked_stage(run, "retrain"), cfg)
 
 
 if __name__ == "__main__":

@@ -55,7 +55,7 @@ from pipeline.skills.verification import (
     exact_check,
     skill_visits,
 )
-from pipeline.stages import run_or_exit
+from pipeline.stages import run_or_exit, tracked_stage
 
 log = logging.getLogger(__name__)
 
@@ -194,7 +194,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
 @hydra.main(config_path="../../conf", config_name="verify", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    run_or_exit(run, cfg)
+    run_or_exit(tracked_stage(run, "verify", "verify.json"), cfg)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,25 @@
+# The transfer matrix: the greedy policy trained in arena i, evaluated in arena j.
+#   python -m pipeline.stages.transfer
+# Sources: the policies of the study (conf/study.yaml: arenas x agents) under artifacts/train.
+defaults:
+  - study                  # conf/study.yaml: arenas, agents, seed
+  - tracking: local
+  - _self_
+  - experiment: null       # conf/experiment/: changes on top of all of the above
+
+artifacts: artifacts                 # the policies: <artifacts>/train/<arena>-<agent>-seed<seed>/
+extra_targets: [open]                # arenas a policy is also evaluated in (not trained in)
+out_dir: artifacts/transfer
+
+eval:                        # the same starts as train's evaluation (conf/config.yaml)
+  episodes: 200
+  seed: 12345
+
+hydra:
+  run:
+    dir: ${out_dir}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,189 @@
+# The study end to end: `dvc repro` (what it runs: conf/study.yaml; parameters: conf/).
+# Every stage is a `python -m pipeline.stages.<name>` Hydra app; its params are the conf/
+# files it composes (DVC only watches them; conf/ stays the one source of truth) and its
+# deps the code it runs and the artefacts it reads. Paths: pipeline/study.py.
+vars:
+  - conf/study.yaml          # name, seed, experiment, arenas, agents, skills
+
+stages:
+  train:                     # Hypothesis 1: one universal RF, one learner, every arena
+    matrix:
+      arena: ${arenas}
+      agent: ${agents}
+    cmd: >-
+      python -m pipeline.stages.train arena=${item.arena} agent=${item.agent}
+      seed=${seed} experiment=${experiment}
+      out_dir=artifacts/train/${item.arena}-${item.agent}-seed${seed}
+    deps:
+      - pipeline/stages/train.py
+      - pipeline/agents
+      - pipeline/arena
+      - pipeline/parallel.py
+      - pipeline/rewards.py
+      - pipeline/plots.py
+      - pipeline/schema.py
+      - pipeline/config.py
+      - pipeline/io.py
+    params:
+      - conf/config.yaml:
+      - conf/arena/${item.arena}.yaml:
+      - conf/agent/${item.agent}.yaml:
+      - conf/robot/default.yaml:
+      - conf/rf/universal.yaml:
+      - conf/experiment/${experiment}.yaml:
+    outs:
+      - artifacts/train/${item.arena}-${item.agent}-seed${seed}
+
+  extract:                   # the skill RF of each trained policy (both exit rules)
+    matrix:
+      arena: ${arenas}
+      agent: ${agents}
+      skill: ${skills}
+    cmd: >-
+      python -m pipeline.stages.extract arena=${item.arena} agent=${item.agent}
+      skill=${item.skill} seed=${seed} experiment=${experiment}
+      train_dir=artifacts/train/${item.arena}-${item.agent}-seed${seed}
+      out_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+    deps:
+      - pipeline/stages/extract.py
+      - pipeline/skills
+      - pipeline/mdp
+      - pipeline/agents
+      - pipeline/arena
+      - artifacts/train/${item.arena}-${item.agent}-seed${seed}
+    params:
+      - conf/extract.yaml:
+      - conf/skill/${item.skill}.yaml:
+      - conf/arena/${item.arena}.yaml:
+      - conf/agent/${item.agent}.yaml:
+      - conf/robot/default.yaml:
+      - conf/rf/universal.yaml:
+      - conf/experiment/${experiment}.yaml:
+    outs:
+      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+
+  retrain:                   # pi_M' from scratch on the skill MDP M', one run per exit rule
+    matrix:
+      arena: ${arenas}
+      agent: ${agents}
+      skill: ${skills}
+      rule: [paper, exit_value]
+    cmd: >-
+      python -m pipeline.stages.retrain arena=${item.arena} agent=${item.agent}
+      skill=${item.skill} rule=${item.rule} seed=${seed} experiment=${experiment}
+      extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+      out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${seed}
+    deps:
+      - pipeline/stages/retrain.py
+      - pipeline/skills
+      - pipeline/mdp
+      - pipeline/agents
+      - pipeline/arena
+      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+    params:
+      - conf/retrain.yaml:
+      - conf/skill/${item.skill}.yaml:
+      - conf/arena/${item.arena}.yaml:
+      - conf/agent/${item.agent}.yaml:
+      - conf/robot/default.yaml:
+      - conf/rf/universal.yaml:
+      - conf/experiment/${experiment}.yaml:
+    outs:
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${seed}
+
+  verify:                    # Hypothesis 2: pi_M' against pi_M on the skill, both rules
+    matrix:
+      arena: ${arenas}
+      agent: ${agents}
+      skill: ${skills}
+    cmd: >-
+      python -m pipeline.stages.verify arena=${item.arena} agent=${item.agent}
+      skill=${item.skill} seed=${seed} experiment=${experiment}
+      train_dir=artifacts/train/${item.arena}-${item.agent}-seed${seed}
+      extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+      retrain_dirs.paper=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${seed}
+      retrain_dirs.exit_value=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${seed}
+      out_dir=artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+    deps:
+      - pipeline/stages/verify.py
+      - pipeline/skills
+      - pipeline/mdp
+      - pipeline/agents
+      - pipeline/arena
+      - artifacts/train/${item.arena}-${item.agent}-seed${seed}
+      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${seed}
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${seed}
+    params:
+      - conf/verify.yaml:
+      - conf/skill/${item.skill}.yaml:
+      - conf/arena/${item.arena}.yaml:
+      - conf/agent/${item.agent}.yaml:
+      - conf/robot/default.yaml:
+      - conf/rf/universal.yaml:
+      - conf/experiment/${experiment}.yaml:
+    outs:
+      - artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+
+  transfer:                  # every policy of the study evaluated in every arena
+    cmd: python -m pipeline.stages.transfer experiment=${experiment}
+    deps:
+      - pipeline/stages/transfer.py
+      - pipeline/agents
+      - pipeline/arena
+      - conf/arena
+      - artifacts/train
+    params:
+      - conf/transfer.yaml:
+      - conf/study.yaml:
+      - conf/experiment/${experiment}.yaml:
+    outs:
+      - artifacts/transfer
+
+  report:                    # reports/index.md: Fig. 1-3, tables, transfer matrix
+    cmd: python -m pipeline.stages.report experiment=${experiment}
+    deps:
+      - pipeline/stages/report.py
+      - pipeline/report.py
+      - pipeline/plots.py
+      - artifacts/train
+      - artifacts/extract
+      - artifacts/verify
+      - artifacts/transfer
+    params:
+      - conf/report.yaml:
+      - conf/study.yaml:
+      - conf/rf/universal.yaml:
+      - conf/experiment/${experiment}.yaml:
+    outs:
+      - reports
+
+# `dvc metrics show`: the default study's runs (a smaller study shows "-" for the rest).
+metrics:
+  - reports/summary.json
+  - artifacts/train/obstacles-qlearning-seed0/metrics.json
+  - artifacts/train/wall_hole-qlearning-seed0/metrics.json
+  - artifacts/train/corridor-qlearning-seed0/metrics.json
+  - artifacts/verify/obstacles-qlearning-near_obstacle-seed0/verify.json
+  - artifacts/verify/wall_hole-qlearning-near_obstacle-seed0/verify.json
+  - artifacts/verify/corridor-qlearning-near_obstacle-seed0/verify.json
+
+# `dvc plots show` -> dvc_plots/index.html
+plots:
+  - learning_curves:
+      title: Training success rate (the study's runs)
+      x: step
+      y:
+        artifacts/train/obstacles-qlearning-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole-qlearning-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/corridor-qlearning-seed0/learning_curve.csv: train/success_rate
+  - agreement:
+      title: "Hypothesis 2: learned agreement of pi_M' with pi_M (visited skill states)"
+      template: bar_horizontal
+      x: agreement_visited
+      y:
+        reports/agreement.csv: case
+  - reports/fig1_arenas.png
+  - reports/fig2_trajectories.png
+  - reports/fig3_skill_rf.png
+  - reports/transfer.png

@@ -1,0 +1,187 @@
+"""The study's report: ``python -m pipeline.stages.report``.
+
+Reads the artefacts of the study (``conf/study.yaml``) and writes into ``out_dir``
+(``reports/``): ``index.md`` (the numbers and the figures, in the paper's order),
+``fig1_arenas.png``, ``fig2_trajectories.png``, ``fig3_skill_rf.png``, ``learning_curves.png``,
+``agreement.png`` (+ ``agreement.csv`` for ``dvc plots``), ``transfer.png`` and
+``summary.json``. Runs no simulation; a missing artefact names the stage to run.
+"""
+
+import logging
+import shutil
+from pathlib import Path
+from typing import Any
+
+import hydra
+from omegaconf import DictConfig
+
+from pipeline.arena.layout import load_layout
+from pipeline.config import load_group
+from pipeline.io import atomic_path, save_csv, save_figure, save_json, save_text
+from pipeline.mdp import RULES
+from pipeline.report import (
+    AGREEMENT_BARS,
+    agreement_figure,
+    agreement_rows,
+    arenas_figure,
+    curves_figure,
+    image_grid,
+    markdown_table,
+    read_curve,
+    read_json,
+    transfer_table,
+)
+from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.study import extract_dir, train_dir, transfer_dir, verify_dir
+from pipeline.tracking import git_commit
+
+log = logging.getLogger(__name__)
+
+#: Columns of the Hypothesis 1 table (train stage ``metrics.json`` keys).
+H1_COLUMNS = ("eval/success_rate", "eval/mean_steps", "train/steps", "train/wall_s")
+#: Columns of the Hypothesis 2 table (see :data:`pipeline.report.AGREEMENT_BARS`).
+H2_COLUMNS = ("arena", "agent", "skill", "rule", *AGREEMENT_BARS, "pi_m_success")
+H2_LABELS = {
+    **{column: label for column, (label, _) in AGREEMENT_BARS.items()},
+    "pi_m_success": "pi_M success",
+}
+
+
+def gather(cfg: DictConfig) -> dict[str, Any]:
+    """Every artefact the report reads, checked present before anything is written."""
+    s, root = cfg.study, Path(cfg.artifacts)
+    runs = [(arena, agent) for arena in s.arenas for agent in s.agents]
+    cases = [(a, g, k) for a, g in runs for k in s.skills]
+    return {
+        "train": {r: read_json(train_dir(*r, s.seed, root) / "metrics.json") for r in runs},
+        "curves": {r: read_curve(train_dir(*r, s.seed, root) / "learning_curve.csv") for r in runs},
+        "verify": {c: read_json(verify_dir(*c, s.seed, root) / "verify.json") for c in cases},
+        "transfer": read_json(transfer_dir(root) / "transfer.json"),
+    }
+
+
+def index_md(cfg: DictConfig, data: dict[str, Any], h2_rows: list[dict[str, Any]]) -> str:
+    """``reports/index.md``: the study's numbers and figures."""
+    s = cfg.study
+    h1 = [{"arena": arena, "agent": agent, **m} for (arena, agent), m in data["train"].items()]
+    episodes = ", ".join(sorted({f"{m['eval/episodes']:.0f}" for m in data["train"].values()}))
+    commit, dirty = git_commit()
+    provenance = f"{commit or 'unknown'}{' (uncommitted changes)' if dirty else ''}"
+    return "\n".join(
+        [
+            f"# {s.name}: one universal reward function, {len(s.arenas)} arenas",
+            "",
+            f"Study `conf/study.yaml` (experiment `{s.experiment}`, seed {s.seed}), "
+            f"code at commit {provenance}. Regenerate with `dvc repro`.",
+            "",
+            "## Fig. 1: the arenas",
+            "",
+            "Start region dashed green, the light gold (its disc is `K_min`): the same reward "
+            "and learner everywhere, only the arena differs.",
+            "",
+            "![arenas](fig1_arenas.png)",
+            "",
+            "## Hypothesis 1: the environment picks the skill",
+            "",
+            f"Greedy policy of each agent, {episodes} random starts per arena (fixed evaluation "
+            "seed, the same starts for every agent).",
+            "",
+            markdown_table(h1, ["arena", "agent", *H1_COLUMNS]),
+            "",
+            "### Fig. 2: greedy trajectories (green: reached the light, red: did not)",
+            "",
+            "![trajectories](fig2_trajectories.png)",
+            "",
+            "### Learning curves (solid: training episodes; dashed: greedy on validation starts)",
+            "",
+            "![learning curves](learning_curves.png)",
+            "",
+            "## Hypothesis 2: the skill's own RF",
+            "",
+            "Greedy actions of pi_M' (retrained on M' from scratch, per exit rule) against "
+            "pi_M on the skill states: learned agreement (weighted by pi_M's visits, and "
+            "uniform), the exact-model check (M estimated from pi_M's experience, M and M' "
+            "solved exactly) and the success in M of pi_M' inside the skill with pi_M "
+            "outside (`composite success`, next to pi_M's own).",
+            "",
+            markdown_table(h2_rows, H2_COLUMNS, H2_LABELS),
+            "",
+            "![agreement](agreement.png)",
+            "",
+            "### Fig. 3: the skill RF (dots: observed exits of M', coloured by their reward)",
+            "",
+            "![skill RF](fig3_skill_rf.png)",
+            "",
+            "## Transfer: which skills belong to their arena",
+            "",
+            "Success rate of the policy trained in one arena (rows) run in another (columns); "
+            "framed: the arena it was trained in.",
+            "",
+            transfer_table(data["transfer"], list(s.arenas)),
+            "",
+            "![transfer](transfer.png)",
+            "",
+        ]
+    )
+
+
+def run(cfg: DictConfig) -> dict[str, Any]:
+    """Write the report of the study into ``out_dir``."""
+    s, root, out = cfg.study, Path(cfg.artifacts), Path(cfg.out_dir)
+    data = gather(cfg)  # a missing artefact stops us before anything is written
+    layouts = [load_layout(load_group("arena", a)) for a in s.arenas]
+    h2_rows = agreement_rows(data["verify"], list(RULES))
+    save_figure(out / "fig1_arenas.png", arenas_figure(layouts, float(cfg.rf.k_min)))
+    trajectories = {
+        (agent, arena): train_dir(arena, agent, s.seed, root) / "trajectories.png"
+        for arena in s.arenas
+        for agent in s.agents
+    }
+    save_figure(
+        out / "fig2_trajectories.png",
+        image_grid(trajectories, list(s.agents), list(s.arenas), "Fig. 2: greedy trajectories"),
+    )
+    skill_rfs = {
+        (f"{agent} / {skill}", arena): extract_dir(arena, agent, skill, s.seed, root)
+        / "skill_rf.png"
+        for arena in s.arenas
+        for agent in s.agents
+        for skill in s.skills
+    }
+    rows = [f"{agent} / {skill}" for agent in s.agents for skill in s.skills]
+    save_figure(
+        out / "fig3_skill_rf.png",
+        image_grid(skill_rfs, rows, list(s.arenas), "Fig. 3: skill RF at the exits of M'"),
+    )
+    save_figure(
+        out / "learning_curves.png", curves_figure(data["curves"], list(s.arenas), list(s.agents))
+    )
+    save_figure(out / "agreement.png", agreement_figure(h2_rows))
+    save_csv(out / "agreement.csv", h2_rows)
+    with atomic_path(out / "transfer.png") as tmp:
+        shutil.copyfile(transfer_dir(root) / "transfer.png", tmp)
+    summary = {
+        **{
+            f"h1/{a}/{g}/success_rate": m["eval/success_rate"]
+            for (a, g), m in data["train"].items()
+        },
+        **{
+            f"h2/{r['case']}/{column}": r[column]
+            for r in h2_rows
+            for column in ("agreement_visited", "exact_agreement_visited", "composite_success")
+        },
+    }
+    save_json(out / "summary.json", summary)
+    save_text(out / "index.md", index_md(cfg, data, h2_rows))
+    log.info("report of %s -> %s", s.name, out / "index.md")
+    return summary
+
+
+@hydra.main(config_path="../../conf", config_name="report", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    """Hydra entry point."""
+    run_or_exit(tracked_stage(run, "report", "summary.json"), cfg)
+
+
+if __name__ == "__main__":
+    main()
