@@ -36,10 +36,10 @@ def rng():
     return np.random.default_rng(0)
 
 
-def compose_config(*overrides: str):
-    """The project's Hydra config with ``overrides``, as the stages see it."""
+def compose_config(*overrides: str, config_name: str = "config"):
+    """A stage's Hydra config (``conf/<config_name>.yaml``) with ``overrides``, as it sees it."""
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        return compose("config", overrides=list(overrides))
+        return compose(config_name, overrides=list(overrides))
 
 
 def config_group(group: str, option: str) -> dict:

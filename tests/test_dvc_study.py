@@ -1,0 +1,129 @@
+"""The study as DVC runs it: a real ``dvc repro`` of the smoke study in a temporary clone."""
+
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pipeline.config import CONF_DIR
+
+REPO = CONF_DIR.parent
+ARENAS = ["obstacles", "corridor"]
+pytestmark = pytest.mark.slow
+
+
+def sh(cwd: Path, *args: str) -> str:
+    """Run a command in ``cwd`` with this interpreter's tools first on PATH; its stdout."""
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    env.pop("MLFLOW_TRACKING_URI", None)
+    done = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True)
+    assert done.returncode == 0, (
+        f"{' '.join(args)} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+    )
+    return done.stdout
+
+
+def dvc(cwd: Path, *args: str) -> str:
+    return sh(cwd, sys.executable, "-m", "dvc", *args)
+
+
+@pytest.fixture(scope="module")
+def clone(tmp_path_factory) -> Path:
+    """The project's files (as git sees them) in a fresh git repo, set to the smoke study."""
+    dest = tmp_path_factory.mktemp("study")
+    listed = sh(REPO, "git", "ls-files", "--cached", "--others", "--exclude-standard", "-z")
+    for name in filter(None, listed.split("\0")):
+        if (REPO / name).is_file():
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(REPO / name, dest / name)
+    study = yaml.safe_load((dest / "conf/study.yaml").read_text())
+    study.update(experiment="smoke", arenas=ARENAS, agents=["qlearning"])
+    (dest / "conf/study.yaml").write_text(yaml.safe_dump(study))
+    sh(dest, "git", "init", "-q")
+    sh(dest, "git", "add", "-A")
+    sh(dest, "git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "smoke study")
+    return dest
+
+
+@pytest.fixture(scope="module")
+def first_repro(clone: Path) -> str:
+    return dvc(clone, "repro")
+
+
+def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_repro):
+    ran = {
+        line.split("'")[1] for line in first_repro.splitlines() if line.startswith("Running stage")
+    }
+    assert ran == {
+        *(f"train@{a}-qlearning" for a in ARENAS),
+        *(f"extract@{a}-qlearning-near_obstacle" for a in ARENAS),
+        *(
+            f"retrain@{a}-qlearning-near_obstacle-{r}"
+            for a in ARENAS
+            for r in ("paper", "exit_value")
+        ),
+        *(f"verify@{a}-qlearning-near_obstacle" for a in ARENAS),
+        "transfer",
+        "report",
+    }
+    index = (clone / "reports/index.md").read_text()
+    for figure in ("fig1_arenas", "fig2_trajectories", "fig3_skill_rf", "transfer", "agreement"):
+        assert f"({figure}.png)" in index and (clone / f"reports/{figure}.png").is_file()
+    summary = json.loads((clone / "reports/summary.json").read_text())
+    assert set(summary) >= {f"h1/{a}/qlearning/success_rate" for a in ARENAS}
+    transfer = json.loads((clone / "artifacts/transfer/transfer.json").read_text())
+    assert set(transfer["qlearning"]) == set(ARENAS)
+    assert set(transfer["qlearning"]["obstacles"]) == {*ARENAS, "open"}
+
+
+def test_the_transfer_diagonal_repeats_each_policys_own_evaluation(clone, first_repro):
+    with (clone / "artifacts/transfer/transfer.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    for arena in ARENAS:
+        own = json.loads(
+            (clone / f"artifacts/train/{arena}-qlearning-seed0/metrics.json").read_text()
+        )
+        (diagonal,) = [r for r in rows if r["trained_in"] == r["evaluated_in"] == arena]
+        assert float(diagonal["success_rate"]) == own["eval/success_rate"]
+        assert float(diagonal["mean_steps"]) == own["eval/mean_steps"]
+
+
+def test_a_second_repro_runs_nothing_and_the_status_is_clean(clone, first_repro):
+    again = dvc(clone, "repro")
+    assert "Running stage" not in again
+    assert "Data and pipelines are up to date" in dvc(clone, "status")
+
+
+def test_editing_one_arena_marks_only_its_stages_and_the_transfer_matrix(clone, first_repro):
+    path = clone / "conf/arena/corridor.yaml"
+    original = path.read_text()
+    try:
+        path.write_text(original.replace("copies: 64", "copies: 32"))
+        changed = set(json.loads(dvc(clone, "status", "--json")))
+    finally:
+        path.write_text(original)
+    assert changed == {
+        "train@corridor-qlearning",
+        "extract@corridor-qlearning-near_obstacle",
+        "retrain@corridor-qlearning-near_obstacle-paper",
+        "retrain@corridor-qlearning-near_obstacle-exit_value",
+        "verify@corridor-qlearning-near_obstacle",
+        "transfer",  # every policy in every arena
+    }
+
+
+def test_metrics_and_plots_show_the_study(clone, first_repro, tmp_path):
+    metrics = json.loads(dvc(clone, "metrics", "show", "--json"))
+    files = next(iter(metrics.values()))["data"]
+    assert "eval/success_rate" in json.dumps(
+        files["artifacts/train/obstacles-qlearning-seed0/metrics.json"]
+    )
+    assert "h1/obstacles/qlearning/success_rate" in json.dumps(files["reports/summary.json"])
+    dvc(clone, "plots", "show", "-o", str(tmp_path / "plots"))
+    assert (tmp_path / "plots/index.html").stat().st_size > 1000

@@ -1,0 +1,74 @@
+"""The report's tables and its refusal to write anything when an artefact is missing."""
+
+import math
+
+import pytest
+from conftest import compose_config
+
+from pipeline.report import agreement_rows, fmt, markdown_table, transfer_table
+from pipeline.stages import report
+
+
+def test_cells_show_three_decimals_counts_as_integers_and_nan_as_na():
+    assert [fmt(0.98765), fmt(1000000.0), fmt(1.0), fmt(math.nan), fmt("wall_hole")] == [
+        "0.988",
+        "1,000,000",
+        "1.000",
+        "n/a",
+        "wall_hole",
+    ]
+
+
+def test_markdown_table_uses_labels_for_headers_and_keeps_row_order():
+    rows = [{"a": "x", "b": 0.5}, {"a": "y", "b": 0.25}]
+    assert markdown_table(rows, ["a", "b"], {"b": "rate"}).splitlines() == [
+        "| a | rate |",
+        "|---|---|",
+        "| x | 0.500 |",
+        "| y | 0.250 |",
+    ]
+
+
+def test_transfer_table_orders_rows_and_columns_as_the_study_then_extra_arenas():
+    matrix = {
+        "qlearning": {
+            "b": {"open": 1.0, "a": 0.1, "b": 0.9},
+            "a": {"open": 0.5, "a": 1.0, "b": 0.0},
+        }
+    }
+    lines = transfer_table(matrix, ["a", "b"]).splitlines()
+    assert lines[0] == "**qlearning**"
+    assert lines[2:] == [
+        "| trained in | a | b | open |",
+        "|---|---|---|---|",
+        "| a | 1.000 | 0.000 | 0.500 |",
+        "| b | 0.100 | 0.900 | 1.000 |",
+    ]
+
+
+def test_agreement_rows_pick_each_rules_figures_from_verify_json():
+    verify = {
+        ("obstacles", "qlearning", "near_obstacle"): {
+            "skill/paper/agreement_visited": 0.7,
+            "skill/exit_value/agreement_visited": 0.8,
+            "skill/exact/exit_value/agreement_visited": 1.0,
+            "skill/pi_m_success": 1.0,
+        }
+    }
+    paper, exit_value = agreement_rows(verify, ["paper", "exit_value"])
+    assert (paper["rule"], paper["agreement_visited"]) == ("paper", 0.7)
+    assert math.isnan(paper["exact_agreement_visited"])  # not in verify.json: shown as n/a
+    assert (exit_value["agreement_visited"], exit_value["exact_agreement_visited"]) == (0.8, 1.0)
+    assert exit_value["case"] == "obstacles/qlearning/near_obstacle/exit_value"
+    assert exit_value["pi_m_success"] == 1.0
+
+
+def test_a_missing_artefact_names_the_stage_to_run_and_writes_nothing(tmp_path):
+    cfg = compose_config(
+        f"artifacts={tmp_path / 'artifacts'}",
+        f"out_dir={tmp_path / 'reports'}",
+        config_name="report",
+    )
+    with pytest.raises(FileNotFoundError, match="metrics.json not found: run the stage"):
+        report.run(cfg)
+    assert not (tmp_path / "reports").exists()

@@ -1,0 +1,89 @@
+"""The study's wiring: stage configs, ``pipeline.study`` and ``dvc.yaml`` name the same paths."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import compose_config
+
+from pipeline.config import CONF_DIR
+from pipeline.study import extract_dir, retrain_dir, train_dir, transfer_dir, verify_dir
+
+REPO = CONF_DIR.parent
+STUDY = yaml.safe_load((CONF_DIR / "study.yaml").read_text())
+CASE = ("wall_hole", "qlearning", "near_obstacle", 3)  # arena, agent, skill, seed
+
+
+def _overrides(arena: str, agent: str, skill: str, seed: int, *more: str) -> list[str]:
+    return [f"arena={arena}", f"agent={agent}", f"skill={skill}", f"seed={seed}", *more]
+
+
+def test_stage_configs_default_to_the_study_paths():
+    arena, agent, skill, seed = CASE
+    train = compose_config(f"arena={arena}", f"agent={agent}", f"seed={seed}")
+    extract = compose_config(*_overrides(*CASE), config_name="extract")
+    retrain = compose_config(*_overrides(*CASE, "rule=paper"), config_name="retrain")
+    verify = compose_config(*_overrides(*CASE), config_name="verify")
+
+    assert Path(train.out_dir) == train_dir(arena, agent, seed)
+    assert Path(extract.train_dir) == train_dir(arena, agent, seed)
+    assert Path(extract.out_dir) == extract_dir(arena, agent, skill, seed)
+    assert Path(retrain.extract_dir) == extract_dir(arena, agent, skill, seed)
+    assert Path(retrain.out_dir) == retrain_dir(arena, agent, skill, "paper", seed)
+    assert Path(verify.train_dir) == train_dir(arena, agent, seed)
+    assert Path(verify.extract_dir) == extract_dir(arena, agent, skill, seed)
+    assert {rule: Path(d) for rule, d in verify.retrain_dirs.items()} == {
+        rule: retrain_dir(arena, agent, skill, rule, seed) for rule in ("paper", "exit_value")
+    }
+    assert Path(verify.out_dir) == verify_dir(arena, agent, skill, seed)
+    assert Path(compose_config(config_name="transfer").out_dir) == transfer_dir()
+
+
+@pytest.fixture(scope="module")
+def dvc_stages():
+    from dvc.repo import Repo
+
+    with Repo(str(REPO)) as repo:
+        return {
+            stage.name: (stage.cmd, [str(o.def_path) for o in stage.outs])
+            for stage in repo.index.stages
+        }
+
+
+def test_dvc_yaml_runs_every_case_of_the_study_into_the_study_paths(dvc_stages):
+    seed = STUDY["seed"]
+    runs = [(a, g) for a in STUDY["arenas"] for g in STUDY["agents"]]
+    cases = [(a, g, k) for a, g in runs for k in STUDY["skills"]]
+    expected = {
+        **{f"train@{a}-{g}": train_dir(a, g, seed) for a, g in runs},
+        **{f"extract@{a}-{g}-{k}": extract_dir(a, g, k, seed) for a, g, k in cases},
+        **{
+            f"retrain@{a}-{g}-{k}-{r}": retrain_dir(a, g, k, r, seed)
+            for a, g, k in cases
+            for r in ("paper", "exit_value")
+        },
+        **{f"verify@{a}-{g}-{k}": verify_dir(a, g, k, seed) for a, g, k in cases},
+        "transfer": transfer_dir(),
+        "report": Path("reports"),
+    }
+    assert {name: [str(path)] for name, path in expected.items()} == {
+        name: outs for name, (_, outs) in dvc_stages.items()
+    }
+    for name, (cmd, outs) in dvc_stages.items():
+        assert cmd.startswith(f"python -m pipeline.stages.{name.split('@')[0]} "), name
+        assert f"experiment={STUDY['experiment']}" in cmd, name
+        if "@" in name:
+            assert f"out_dir={outs[0]}" in cmd.split(), name
+
+
+@pytest.mark.parametrize("name", ["config", "extract", "retrain", "verify", "transfer", "report"])
+def test_the_smoke_experiment_shrinks_every_stage_and_keeps_its_own_settings(name):
+    full = compose_config("experiment=full", config_name=name)
+    smoke = compose_config("experiment=smoke", config_name=name)
+
+    assert (full.tracking.experiment, smoke.tracking.experiment) == ("urf-study", "urf-smoke")
+    if "arena" in full:  # the stages that learn or evaluate in an arena
+        assert smoke.agent.total_steps < full.agent.total_steps
+        assert smoke.agent.select_episodes == full.agent.select_episodes  # retrain keeps its 0
+    if "eval" in full:
+        assert smoke.eval.episodes < full.eval.episodes
