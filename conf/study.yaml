@@ -1,4 +1,3 @@
-# @package study
 # The study that `dvc repro` runs (dvc.yaml reads this file as its `vars`; the transfer and
 # report stages read it through Hydra as `study.*`). Change it here, or for one run with
 #   dvc exp run -S conf/study.yaml:experiment=smoke

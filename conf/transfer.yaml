@@ -2,7 +2,7 @@
 #   python -m pipeline.stages.transfer
 # Sources: the policies of the study (conf/study.yaml: arenas x agents) under artifacts/train.
 defaults:
-  - study                  # conf/study.yaml: arenas, agents, seed
+  - study@study            # conf/study.yaml: arenas, agents, seed
   - tracking: local
   - _self_
   - experiment: null       # conf/experiment/: changes on top of all of the above
