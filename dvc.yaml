@@ -3,7 +3,7 @@
 # files it composes (DVC only watches them; conf/ stays the one source of truth) and its
 # deps the code it runs and the artefacts it reads. Paths: pipeline/study.py.
 vars:
-  - conf/study.yaml          # name, seed, experiment, arenas, agents, skills
+  - conf/study.yaml          # name, seed, experiment, arenas, agents, skill_agents, skills
 
 stages:
   train:                     # Hypothesis 1: one universal RF, one learner, every arena
@@ -37,7 +37,7 @@ stages:
   extract:                   # the skill RF of each trained policy (both exit rules)
     matrix:
       arena: ${arenas}
-      agent: ${agents}
+      agent: ${skill_agents}
       skill: ${skills}
     cmd: >-
       python -m pipeline.stages.extract arena=${item.arena} agent=${item.agent}
@@ -65,7 +65,7 @@ stages:
   retrain:                   # pi_M' from scratch on the skill MDP M', one run per exit rule
     matrix:
       arena: ${arenas}
-      agent: ${agents}
+      agent: ${skill_agents}
       skill: ${skills}
       rule: [paper, exit_value]
     cmd: >-
@@ -94,7 +94,7 @@ stages:
   verify:                    # Hypothesis 2: pi_M' against pi_M on the skill, both rules
     matrix:
       arena: ${arenas}
-      agent: ${agents}
+      agent: ${skill_agents}
       skill: ${skills}
     cmd: >-
       python -m pipeline.stages.verify arena=${item.arena} agent=${item.agent}
@@ -164,6 +164,9 @@ metrics:
   - artifacts/train/obstacles-qlearning-seed0/metrics.json
   - artifacts/train/wall_hole-qlearning-seed0/metrics.json
   - artifacts/train/corridor-qlearning-seed0/metrics.json
+  - artifacts/train/obstacles-dqn-seed0/metrics.json
+  - artifacts/train/wall_hole-dqn-seed0/metrics.json
+  - artifacts/train/corridor-dqn-seed0/metrics.json
   - artifacts/verify/obstacles-qlearning-near_obstacle-seed0/verify.json
   - artifacts/verify/wall_hole-qlearning-near_obstacle-seed0/verify.json
   - artifacts/verify/corridor-qlearning-near_obstacle-seed0/verify.json
@@ -177,6 +180,9 @@ plots:
         artifacts/train/obstacles-qlearning-seed0/learning_curve.csv: train/success_rate
         artifacts/train/wall_hole-qlearning-seed0/learning_curve.csv: train/success_rate
         artifacts/train/corridor-qlearning-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles-dqn-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole-dqn-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/corridor-dqn-seed0/learning_curve.csv: train/success_rate
   - agreement:
       title: "Hypothesis 2: learned agreement of pi_M' with pi_M (visited skill states)"
       template: bar_horizontal

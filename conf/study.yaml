@@ -5,5 +5,6 @@ name: urf-study          # the MLflow experiment of the study's runs
 seed: 0                  # one training seed per arena x agent
 experiment: full         # conf/experiment/<name>.yaml on top of every stage's config (smoke: tiny)
 arenas: [obstacles, wall_hole, corridor]
-agents: [qlearning]
+agents: [qlearning, dqn]      # train + transfer + report
+skill_agents: [qlearning]     # extract, retrain, verify (Hypothesis 2)
 skills: [near_obstacle]

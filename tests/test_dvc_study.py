@@ -15,6 +15,7 @@ from pipeline.config import CONF_DIR
 
 REPO = CONF_DIR.parent
 ARENAS = ["obstacles", "corridor"]
+AGENTS = ["qlearning", "dqn"]
 pytestmark = pytest.mark.slow
 
 
@@ -43,7 +44,7 @@ def clone(tmp_path_factory) -> Path:
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(REPO / name, dest / name)
     study = yaml.safe_load((dest / "conf/study.yaml").read_text())
-    study.update(experiment="smoke", arenas=ARENAS, agents=["qlearning"])
+    study.update(experiment="smoke", arenas=ARENAS, agents=AGENTS, skill_agents=["qlearning"])
     (dest / "conf/study.yaml").write_text(yaml.safe_dump(study))
     sh(dest, "git", "init", "-q")
     sh(dest, "git", "add", "-A")
@@ -61,7 +62,7 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
         line.split("'")[1] for line in first_repro.splitlines() if line.startswith("Running stage")
     }
     assert ran == {
-        *(f"train@{a}-qlearning" for a in ARENAS),
+        *(f"train@{a}-{g}" for a in ARENAS for g in AGENTS),
         *(f"extract@{a}-qlearning-near_obstacle" for a in ARENAS),
         *(
             f"retrain@{a}-qlearning-near_obstacle-{r}"
@@ -78,8 +79,9 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
     summary = json.loads((clone / "reports/summary.json").read_text())
     assert set(summary) >= {f"h1/{a}/qlearning/success_rate" for a in ARENAS}
     transfer = json.loads((clone / "artifacts/transfer/transfer.json").read_text())
-    assert set(transfer["qlearning"]) == set(ARENAS)
-    assert set(transfer["qlearning"]["obstacles"]) == {*ARENAS, "open"}
+    assert set(transfer) == set(AGENTS)
+    assert set(transfer["dqn"]) == set(ARENAS)
+    assert set(transfer["dqn"]["obstacles"]) == {*ARENAS, "open"}
 
 
 def test_the_transfer_diagonal_repeats_each_policys_own_evaluation(clone, first_repro):
@@ -110,6 +112,7 @@ def test_editing_one_arena_marks_only_its_stages_and_the_transfer_matrix(clone, 
         path.write_text(original)
     assert changed == {
         "train@corridor-qlearning",
+        "train@corridor-dqn",
         "extract@corridor-qlearning-near_obstacle",
         "retrain@corridor-qlearning-near_obstacle-paper",
         "retrain@corridor-qlearning-near_obstacle-exit_value",

@@ -53,7 +53,9 @@ def dvc_stages():
 def test_dvc_yaml_runs_every_case_of_the_study_into_the_study_paths(dvc_stages):
     seed = STUDY["seed"]
     runs = [(a, g) for a in STUDY["arenas"] for g in STUDY["agents"]]
-    cases = [(a, g, k) for a, g in runs for k in STUDY["skills"]]
+    cases = [
+        (a, g, k) for a in STUDY["arenas"] for g in STUDY["skill_agents"] for k in STUDY["skills"]
+    ]
     expected = {
         **{f"train@{a}-{g}": train_dir(a, g, seed) for a, g in runs},
         **{f"extract@{a}-{g}-{k}": extract_dir(a, g, k, seed) for a, g, k in cases},

@@ -9,7 +9,7 @@ from pipeline.agents.tabular import greedy_policy
 from pipeline.io import load_npz
 
 #: The artefact each agent's train stage leaves in ``out_dir``.
-ARTEFACTS = {"qlearning": "q_table.npz"}
+ARTEFACTS = {"qlearning": "q_table.npz", "dqn": "q_net.pt"}
 
 
 def load_policy(train_dir: str | Path) -> tuple[Policy, dict[str, Any]]:
@@ -25,6 +25,12 @@ def load_policy(train_dir: str | Path) -> tuple[Policy, dict[str, Any]]:
     if (d / ARTEFACTS["qlearning"]).is_file():
         meta, arrays = load_npz(d / ARTEFACTS["qlearning"])
         return greedy_policy(arrays["q"], Discretiser.from_dict(meta["discretisation"])), meta
+    if (d / ARTEFACTS["dqn"]).is_file():
+        from pipeline.agents.dqn import load_q_net, net_policy  # torch only when needed
+        from pipeline.arena.torchrl_env import ObsTransform
+
+        net, meta = load_q_net(d)
+        return net_policy(net, ObsTransform.from_dict(meta["obs_transform"])), meta
     raise FileNotFoundError(
         f"no trained agent in {d} (expected one of {', '.join(ARTEFACTS.values())}): "
         "run the train stage first (dvc repro train)"

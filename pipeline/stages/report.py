@@ -51,7 +51,7 @@ def gather(cfg: DictConfig) -> dict[str, Any]:
     """Every artefact the report reads, checked present before anything is written."""
     s, root = cfg.study, Path(cfg.artifacts)
     runs = [(arena, agent) for arena in s.arenas for agent in s.agents]
-    cases = [(a, g, k) for a, g in runs for k in s.skills]
+    cases = [(a, g, k) for a in s.arenas for g in s.skill_agents for k in s.skills]
     return {
         "train": {r: read_json(train_dir(*r, s.seed, root) / "metrics.json") for r in runs},
         "curves": {r: read_curve(train_dir(*r, s.seed, root) / "learning_curve.csv") for r in runs},
@@ -145,10 +145,10 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         (f"{agent} / {skill}", arena): extract_dir(arena, agent, skill, s.seed, root)
         / "skill_rf.png"
         for arena in s.arenas
-        for agent in s.agents
+        for agent in s.skill_agents
         for skill in s.skills
     }
-    rows = [f"{agent} / {skill}" for agent in s.agents for skill in s.skills]
+    rows = [f"{agent} / {skill}" for agent in s.skill_agents for skill in s.skills]
     save_figure(
         out / "fig3_skill_rf.png",
         image_grid(skill_rfs, rows, list(s.arenas), "Fig. 3: skill RF at the exits of M'"),
