@@ -358,8 +358,7 @@ class RunLogger:
         net, meta = load_q_net(train_dir)
         transform = ObsTransform.from_dict(meta["obs_transform"])
         raw = np.array([[2.0, 0.0] + [transform.sensor_range] * transform.n_sensors])
-        mlflow.set_tracking_uri(self._uri)
-        with mlflow.start_run(run_id=self.run_id):
+        with _mlflow_uri(mlflow, self._uri), mlflow.start_run(run_id=self.run_id):
             mlflow.pytorch.log_model(
                 net,
                 name=Q_NET_MODEL,
@@ -367,6 +366,22 @@ class RunLogger:
                 pip_requirements=[f"torch=={_torch_version()}"],  # no slow inference
                 serialization_format="pickle",  # torch.export rejects the example batch
             )
+
+
+@contextmanager
+def _mlflow_uri(mlflow: Any, uri: str) -> Iterator[None]:
+    """MLflow's fluent API on ``uri`` for a block, then as it was.
+
+    ``mlflow.set_tracking_uri`` also sets ``MLFLOW_TRACKING_URI`` in this process's
+    environment, which ``conf/tracking/local.yaml`` reads: left set, it would send the next
+    job of a sweep in this process to this job's store.
+    """
+    before = os.environ.get("MLFLOW_TRACKING_URI")
+    mlflow.set_tracking_uri(uri)
+    try:
+        yield
+    finally:
+        mlflow.set_tracking_uri(before)  # None unsets the variable again
 
 
 def _torch_version() -> str:

@@ -51,8 +51,13 @@ def test_the_network_is_logged_as_an_mlflow_model(tmp_path):
     artefacts = {f.path for f in client.list_artifacts(finished.info.run_id)}
     assert {"q_net.pt", "metrics.json", "trajectories.png"} <= artefacts
     mlflow.set_tracking_uri(uri)
-    models = mlflow.search_logged_models(experiment_ids=[exp.experiment_id], output_format="list")
-    (model,) = [m for m in models if m.name == "q_net"]
-    assert model.source_run_id == finished.info.run_id
-    net = mlflow.pytorch.load_model(model.model_uri)
+    try:
+        models = mlflow.search_logged_models(
+            experiment_ids=[exp.experiment_id], output_format="list"
+        )
+        (model,) = [m for m in models if m.name == "q_net"]
+        assert model.source_run_id == finished.info.run_id
+        net = mlflow.pytorch.load_model(model.model_uri)
+    finally:
+        mlflow.set_tracking_uri(None)  # it also set MLFLOW_TRACKING_URI for this process
     assert net(torch.zeros(2, 11)).shape == (2, 3)

@@ -87,11 +87,13 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
 def test_the_transfer_diagonal_repeats_each_policys_own_evaluation(clone, first_repro):
     with (clone / "artifacts/transfer/transfer.csv").open() as f:
         rows = list(csv.DictReader(f))
-    for arena in ARENAS:
+    for arena, agent in ((a, g) for a in ARENAS for g in AGENTS):
         own = json.loads(
-            (clone / f"artifacts/train/{arena}-qlearning-seed0/metrics.json").read_text()
+            (clone / f"artifacts/train/{arena}-{agent}-seed0/metrics.json").read_text()
         )
-        (diagonal,) = [r for r in rows if r["trained_in"] == r["evaluated_in"] == arena]
+        (diagonal,) = [
+            r for r in rows if r["agent"] == agent and r["trained_in"] == r["evaluated_in"] == arena
+        ]
         assert float(diagonal["success_rate"]) == own["eval/success_rate"]
         assert float(diagonal["mean_steps"]) == own["eval/mean_steps"]
 
