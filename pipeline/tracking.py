@@ -317,21 +317,23 @@ class RunLogger:
             raise FileNotFoundError(f"output directory {out_dir} not found: nothing to upload")
         self._client.log_artifacts(self.run_id, str(out_dir))
 
-    def log_outputs(self, out_dir: Path | str) -> None:
-        """Log what the train stage wrote to ``out_dir``.
+    def log_outputs(self, out_dir: Path | str, metrics_file: str | None = "metrics.json") -> None:
+        """Log what a stage wrote to ``out_dir``.
 
-        The history from ``learning_curve.csv``, the final metrics from ``metrics.json`` (at
-        the history's last step) and every file as an artefact. Missing files are skipped.
+        The history from ``learning_curve.csv``, the final metrics from ``metrics_file``
+        (flat JSON, at the history's last step; None: no such file) and every file as an
+        artefact. Missing files are skipped.
         A DQN's ``q_net.pt`` is also logged as an MLflow model (:meth:`log_q_net`).
         """
         if not self.enabled:
             return
         out = Path(out_dir)
-        curve, final = out / "learning_curve.csv", out / "metrics.json"
+        curve = out / "learning_curve.csv"
         if curve.is_file():
             with curve.open(newline="") as f:
                 self.log_history(list(csv.DictReader(f)))
-        if final.is_file():
+        final = out / metrics_file if metrics_file else None
+        if final is not None and final.is_file():
             self.log_metrics(json.loads(final.read_text()))
         self.log_artifacts(out)
         if (out / Q_NET_FILE).is_file():
@@ -356,8 +358,7 @@ class RunLogger:
         net, meta = load_q_net(train_dir)
         transform = ObsTransform.from_dict(meta["obs_transform"])
         raw = np.array([[2.0, 0.0] + [transform.sensor_range] * transform.n_sensors])
-        mlflow.set_tracking_uri(self._uri)
-        with mlflow.start_run(run_id=self.run_id):
+        with _mlflow_uri(mlflow, self._uri), mlflow.start_run(run_id=self.run_id):
             mlflow.pytorch.log_model(
                 net,
                 name=Q_NET_MODEL,
@@ -365,6 +366,22 @@ class RunLogger:
                 pip_requirements=[f"torch=={_torch_version()}"],  # no slow inference
                 serialization_format="pickle",  # torch.export rejects the example batch
             )
+
+
+@contextmanager
+def _mlflow_uri(mlflow: Any, uri: str) -> Iterator[None]:
+    """MLflow's fluent API on ``uri`` for a block, then as it was.
+
+    ``mlflow.set_tracking_uri`` also sets ``MLFLOW_TRACKING_URI`` in this process's
+    environment, which ``conf/tracking/local.yaml`` reads: left set, it would send the next
+    job of a sweep in this process to this job's store.
+    """
+    before = os.environ.get("MLFLOW_TRACKING_URI")
+    mlflow.set_tracking_uri(uri)
+    try:
+        yield
+    finally:
+        mlflow.set_tracking_uri(before)  # None unsets the variable again
 
 
 def _torch_version() -> str:
