@@ -79,7 +79,12 @@ class DQNConfig:
         for name in ("select_every_steps", "select_episodes"):
             _require(getattr(self, name) >= 0, name, "must be >= 0", getattr(self, name))
         _require(0 <= self.gamma < 1, "gamma", "must be in [0, 1)", self.gamma)
-        _require(0 < self.loss_target_tau <= 1, "loss_target_tau", "must be in (0, 1]", 0)
+        _require(
+            0 < self.loss_target_tau <= 1,
+            "loss_target_tau",
+            "must be in (0, 1]",
+            self.loss_target_tau,
+        )
         for name in ("collector_epsilon_start", "collector_epsilon_end"):
             _require(0 <= getattr(self, name) <= 1, name, "must be in [0, 1]", getattr(self, name))
         _require(
