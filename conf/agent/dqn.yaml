@@ -6,13 +6,13 @@ defaults:
   - _self_
 
 name: dqn
-total_steps: 400000        # env frames (robot-steps) over all copies and workers
+total_steps: 300000        # env frames (robot-steps) over all copies and workers
 gamma: 0.98                # as the tabular agent
 torch_threads: 1           # torch intra-op threads of the learner (tiny net; cores are shared)
 network:                   # torchrl.modules.MLP: 11 -> hidden -> n_actions
   hidden: [128, 128]
 buffer:                    # torchrl ReplayBuffer(LazyTensorStorage), uniform sampling
-  size: 400000             # transitions kept (the whole default run)
+  size: 300000             # transitions kept (the whole default run)
   batch_size: 256
   warmup_frames: 10000     # no gradient step before this many frames are stored
 loss:                      # torchrl DQNLoss(delay_value=True, double_dqn=...)
