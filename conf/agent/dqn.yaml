@@ -12,7 +12,7 @@ torch_threads: 1           # torch intra-op threads of the learner (tiny net; co
 network:                   # torchrl.modules.MLP: 11 -> hidden -> n_actions
   hidden: [128, 128]
 buffer:                    # torchrl ReplayBuffer(LazyTensorStorage), uniform sampling
-  size: 300000             # transitions kept (the whole default run)
+  size: 400000             # transitions kept (more than the whole default run)
   batch_size: 256
   warmup_frames: 10000     # no gradient step before this many frames are stored
 loss:                      # torchrl DQNLoss(delay_value=True, double_dqn=...)
