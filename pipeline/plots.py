@@ -133,10 +133,12 @@ def transfer_figure(
     fig, axes = plt.subplots(
         1,
         len(agents),
-        figsize=(1.2 + 1.3 * len(evaluated_in) * len(agents), 0.9 + 0.9 * len(trained_in)),
+        figsize=(1.5 + 1.1 * len(evaluated_in) * len(agents), 0.9 + 0.9 * len(trained_in)),
         squeeze=False,
+        sharey=True,
+        layout="constrained",
     )
-    for ax, agent in zip(axes[0], agents, strict=True):
+    for n, (ax, agent) in enumerate(zip(axes[0], agents, strict=True)):
         rates = np.array([[matrix[agent][i][j] for j in evaluated_in] for i in trained_in])
         image = ax.imshow(rates, vmin=0.0, vmax=1.0, cmap="RdYlGn")
         for (i, j), rate in np.ndenumerate(rates):
@@ -148,7 +150,8 @@ def transfer_figure(
         ax.set_xticks(range(len(evaluated_in)), evaluated_in, rotation=30, ha="right")
         ax.set_yticks(range(len(trained_in)), trained_in)
         ax.set_xlabel("evaluated in")
-        ax.set_ylabel("trained in")
+        if n == 0:
+            ax.set_ylabel("trained in")
         ax.set_title(f"{agent}: success rate ({episodes} starts)", fontsize=9)
     fig.colorbar(image, ax=axes[0].tolist(), shrink=0.8)
     return fig
