@@ -1,4 +1,4 @@
-"""The report's tables and its refusal to write anything when an artefact is missing."""
+"""The report's tables and its refusal to write on a missing artefact; transfer checks."""
 
 import math
 
@@ -72,3 +72,13 @@ def test_a_missing_artefact_names_the_stage_to_run_and_writes_nothing(tmp_path):
     with pytest.raises(FileNotFoundError, match="metrics.json not found: run the stage"):
         report.run(cfg)
     assert not (tmp_path / "reports").exists()
+
+
+def test_transfer_refuses_policies_of_different_robots():
+    from pipeline.stages.transfer import same_robot
+
+    meta = {"robot": {"radius": 0.1}, "rf": {"k_min": 0.2}}
+    other = {"robot": {"radius": 0.2}, "rf": {"k_min": 0.2}}
+    same_robot({("qlearning", "a"): (None, meta), ("dqn", "a"): (None, dict(meta))})
+    with pytest.raises(ValueError, match="dqn trained in b used another robot config"):
+        same_robot({("qlearning", "a"): (None, meta), ("dqn", "b"): (None, other)})

@@ -34,6 +34,23 @@ def targets(cfg: DictConfig) -> list[str]:
     return names + [a for a in cfg.extra_targets if a not in names]
 
 
+def same_robot(policies: dict[tuple[str, str], tuple[Any, dict[str, Any]]]) -> None:
+    """Refuse policies trained with different robots or universal RFs (one arena batch each).
+
+    Raises:
+        ValueError: naming the first policy that differs from the first one.
+
+    """
+    (first, (_, meta0)), *rest = policies.items()
+    for key, (_, meta) in rest:
+        for part in ("robot", "rf"):
+            if meta[part] != meta0[part]:
+                raise ValueError(
+                    f"{key[0]} trained in {key[1]} used another {part} config than {first[0]} "
+                    f"trained in {first[1]}: retrain them with the same conf/{part}"
+                )
+
+
 def transfer_rows(cfg: DictConfig) -> list[dict[str, Any]]:
     """One row per agent x trained-in x evaluated-in: success rate and mean steps."""
     sources = {
@@ -43,6 +60,7 @@ def transfer_rows(cfg: DictConfig) -> list[dict[str, Any]]:
     }
     arenas = {name: load_group("arena", name) for name in targets(cfg)}  # unknown: fail now
     policies = {key: load_policy(path) for key, path in sources.items()}  # missing: fail now
+    same_robot(policies)
     batches: dict[str, ArenaBatch] = {}
     rows = []
     try:
