@@ -129,6 +129,7 @@ stages:
     cmd: python -m pipeline.stages.transfer experiment=${experiment}
     deps:
       - pipeline/stages/transfer.py
+      - pipeline/study.py
       - pipeline/agents
       - pipeline/arena
       - conf/arena
@@ -145,7 +146,9 @@ stages:
     deps:
       - pipeline/stages/report.py
       - pipeline/report.py
+      - pipeline/study.py
       - pipeline/plots.py
+      - conf/arena                # Fig. 1 draws the layouts
       - artifacts/train
       - artifacts/extract
       - artifacts/verify
