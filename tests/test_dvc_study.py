@@ -104,7 +104,7 @@ def test_a_second_repro_runs_nothing_and_the_status_is_clean(clone, first_repro)
     assert "Data and pipelines are up to date" in dvc(clone, "status")
 
 
-def test_editing_one_arena_marks_only_its_stages_and_the_transfer_matrix(clone, first_repro):
+def test_editing_one_arena_marks_only_its_stages_and_the_summaries(clone, first_repro):
     path = clone / "conf/arena/corridor.yaml"
     original = path.read_text()
     try:
@@ -120,6 +120,7 @@ def test_editing_one_arena_marks_only_its_stages_and_the_transfer_matrix(clone, 
         "retrain@corridor-qlearning-near_obstacle-exit_value",
         "verify@corridor-qlearning-near_obstacle",
         "transfer",  # every policy in every arena
+        "report",  # Fig. 1 draws every arena
     }
 
 
