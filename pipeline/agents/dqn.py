@@ -287,10 +287,15 @@ def load_q_net(train_dir: str | Path) -> tuple[MLP, dict[str, Any]]:
     return net, meta
 
 
-def load_dqn_policy(train_dir: str | Path) -> Policy:
-    """The greedy policy of the DQN trained in ``train_dir``: raw obs (n, 11) -> actions (n,).
+def load_dqn(train_dir: str | Path) -> tuple[Policy, dict[str, Any]]:
+    """The greedy policy of the DQN trained in ``train_dir`` and the meta of its ``q_net.pt``.
 
     Any arena's observations can be fed (the transform is the one saved with the net).
     """
     net, meta = load_q_net(train_dir)
-    return net_policy(net, ObsTransform.from_dict(meta["obs_transform"]))
+    return net_policy(net, ObsTransform.from_dict(meta["obs_transform"])), meta
+
+
+def load_dqn_policy(train_dir: str | Path) -> Policy:
+    """The greedy policy of the DQN trained in ``train_dir``: raw obs (n, 11) -> actions (n,)."""
+    return load_dqn(train_dir)[0]

@@ -26,11 +26,9 @@ def load_policy(train_dir: str | Path) -> tuple[Policy, dict[str, Any]]:
         meta, arrays = load_npz(d / ARTEFACTS["qlearning"])
         return greedy_policy(arrays["q"], Discretiser.from_dict(meta["discretisation"])), meta
     if (d / ARTEFACTS["dqn"]).is_file():
-        from pipeline.agents.dqn import load_q_net, net_policy  # torch only when needed
-        from pipeline.arena.torchrl_env import ObsTransform
+        from pipeline.agents.dqn import load_dqn  # torch only when needed
 
-        net, meta = load_q_net(d)
-        return net_policy(net, ObsTransform.from_dict(meta["obs_transform"])), meta
+        return load_dqn(d)
     raise FileNotFoundError(
         f"no trained agent in {d} (expected one of {', '.join(ARTEFACTS.values())}): "
         "run the train stage first (dvc repro train)"

@@ -61,19 +61,18 @@ def transfer_rows(cfg: DictConfig) -> list[dict[str, Any]]:
     arenas = {name: load_group("arena", name) for name in targets(cfg)}  # unknown: fail now
     policies = {key: load_policy(path) for key, path in sources.items()}  # missing: fail now
     same_robot(policies)
-    batches: dict[str, ArenaBatch] = {}
+    batches: dict[str, tuple[ArenaBatch, np.ndarray]] = {}  # per target: batch, its starts
     rows = []
     try:
         for (agent, trained_in), (policy, meta) in policies.items():
             for evaluated_in, spec in arenas.items():
                 if evaluated_in not in batches:
-                    batches[evaluated_in] = make_arena_batch(
-                        spec, robot=meta["robot"], rf=meta["rf"]
+                    batch = make_arena_batch(spec, robot=meta["robot"], rf=meta["rf"])
+                    starts = batch.sample_starts(
+                        np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes)
                     )
-                batch = batches[evaluated_in]
-                starts = batch.sample_starts(
-                    np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes)
-                )
+                    batches[evaluated_in] = batch, starts
+                batch, starts = batches[evaluated_in]
                 ev = evaluate(batch, policy, starts, record=0)
                 rows.append(
                     {
@@ -92,7 +91,7 @@ def transfer_rows(cfg: DictConfig) -> list[dict[str, Any]]:
                     rows[-1]["success_rate"],
                 )
     finally:
-        for batch in batches.values():
+        for batch, _ in batches.values():
             batch.close()
     return rows
 
