@@ -1,6 +1,6 @@
 """Figures in the style of the paper: the arena (Fig. 1) and greedy trajectories (Fig. 2)."""
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import matplotlib
 
@@ -101,14 +101,25 @@ def trajectories_figure(
     return fig
 
 
-def learning_curve_figure(history: Sequence[dict[str, float]], title: str) -> plt.Figure:
-    """Training success rate and return over steps."""
+def plot_success(
+    ax: plt.Axes,
+    history: Sequence[Mapping[str, float]],
+    label: str,
+    greedy_label: str,
+    color: str | None = None,
+) -> None:
+    """Training success (solid) and, where scored, greedy validation success (dashed)."""
     steps = [h["step"] for h in history]
-    fig, ax = plt.subplots(figsize=(5, 3))
-    ax.plot(steps, [h["train/success_rate"] for h in history], label="train/success_rate")
+    ax.plot(steps, [h["train/success_rate"] for h in history], color=color, label=label)
     greedy = [h.get("train/greedy_success_rate", np.nan) for h in history]
     if not np.all(np.isnan(greedy)):
-        ax.plot(steps, greedy, "o--", ms=3, label="greedy, validation starts")
+        ax.plot(steps, greedy, "o--", ms=3, color=color, label=greedy_label)
+
+
+def learning_curve_figure(history: Sequence[dict[str, float]], title: str) -> plt.Figure:
+    """Training success rate and return over steps."""
+    fig, ax = plt.subplots(figsize=(5, 3))
+    plot_success(ax, history, "train/success_rate", "greedy, validation starts")
     ax.legend(loc="best", fontsize=7)
     ax.set_xlabel("robot-steps")
     ax.set_ylabel("success rate")

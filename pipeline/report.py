@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pipeline.arena.layout import Layout  # noqa: E402
-from pipeline.plots import draw_layout  # noqa: E402
+from pipeline.plots import draw_layout, plot_success  # noqa: E402
 
 
 def read_json(path: Path) -> dict[str, Any]:
@@ -82,11 +82,7 @@ def curves_figure(
     for ax, arena in zip(axes[0], arenas, strict=True):
         for n, agent in enumerate(agents):
             rows = curves.get((arena, agent), [])
-            steps = [r["step"] for r in rows]
-            color = f"C{n}"
-            ax.plot(steps, [r["train/success_rate"] for r in rows], color=color, label=agent)
-            greedy = [r.get("train/greedy_success_rate", np.nan) for r in rows]
-            ax.plot(steps, greedy, "o--", ms=3, color=color, label=f"{agent}, greedy")
+            plot_success(ax, rows, agent, f"{agent}, greedy", color=f"C{n}")
         ax.set_title(arena, fontsize=10)
         ax.set_xlabel("robot-steps")
         ax.set_ylim(-0.02, 1.02)
