@@ -4,11 +4,18 @@ import numpy as np
 import pytest
 
 from pipeline.agents.discretise import Discretiser
+from pipeline.agents.tabular import greedy_policy
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.config import load_group
 from pipeline.skills import RecordingBatch, Skill, SkillEnv, SkillRF, skill_states
 from pipeline.skills.experience import behaviour_policy, record_rollouts
-from pipeline.skills.verification import agreement_pair, composite_policy, stochasticity
+from pipeline.skills.rf import TabularExits
+from pipeline.skills.verification import (
+    agreement_pair,
+    composite_policy,
+    policy_agreement_pair,
+    stochasticity,
+)
 
 DISC = Discretiser((0.5, 1.0, 2.0, 3.0), 8, 0.3, 9)
 GAMMA = 0.98
@@ -97,11 +104,50 @@ def rule(request):
     return request.param
 
 
-def make_env(arena, rule, poses, seed=0):
-    batch = make_arena_batch(arena, copies=len(poses))
+@pytest.fixture(params=["tabular", "net"])
+def kind(request):
+    return request.param
+
+
+def tabular_exits(seed=0):
+    """R' of a random Q-table; and its Q-values of raw observations."""
     q = np.random.default_rng(seed).uniform(1, 50, (DISC.n_states, 3))
     rf = SkillRF.from_q(q, skill_states(skill("near_obstacle"), DISC), GAMMA)
-    return SkillEnv(batch, DISC, rf, rule, np.array(poses)), q
+    return TabularExits(rf, DISC), lambda obs: q[DISC(obs)]
+
+
+def net_exits(seed=0, scale=0.01):
+    """R' of a random Q-network (a DQN's); and its Q-values of raw observations in eq. 1 units."""
+    import torch
+
+    from pipeline.agents.dqn import make_qnet
+    from pipeline.arena.torchrl_env import ObsTransform
+    from pipeline.skills.neural import NetSkillRF
+
+    torch.manual_seed(seed)
+    net = make_qnet(11, 3, (16,)).eval()
+    transform = ObsTransform(3.0, 1.0, 9)
+
+    def q(obs):
+        with torch.no_grad():
+            return net(torch.as_tensor(np.asarray(obs) / transform.scale, dtype=torch.float32))
+
+    return NetSkillRF(
+        skill("near_obstacle"), net, transform, GAMMA, scale
+    ), lambda o: q(o).numpy() / scale
+
+
+def make_env(arena, rule, poses, kind="tabular"):
+    batch = make_arena_batch(arena, copies=len(poses))
+    exits, q = tabular_exits() if kind == "tabular" else net_exits()
+    return SkillEnv(batch, exits, rule, np.array(poses)), q
+
+
+def exit_reward_of(rule, q, obs, a, r, obs_next, terminated):
+    """The rules on raw observations: eq. 3 pays Q_M(o, a), exit_value r + gamma V_M(o')."""
+    if rule == "paper":
+        return q(obs[None])[0, a]
+    return r + (0.0 if terminated else GAMMA * q(obs_next[None])[0].max())
 
 
 def test_hand_placed_poses_are_where_the_geometry_says():
@@ -109,33 +155,32 @@ def test_hand_placed_poses_are_where_the_geometry_says():
     assert rear_reading(LEAVE[1]) < 0.3 < rear_reading(LEAVE[1] - 0.05)
 
 
-def test_skill_env_terminates_exactly_on_leaving_with_the_rule_reward(rule):
-    env, q = make_env("wall_hole", rule, [STAY, LEAVE])
+def test_skill_env_terminates_exactly_on_leaving_with_the_rule_reward(rule, kind):
+    env, q = make_env("wall_hole", rule, [STAY, LEAVE], kind)
     try:
         obs = env.reset(np.arange(2), np.array([STAY, LEAVE]))
         assert np.allclose(
             obs[:, 2:].min(axis=1), [rear_reading(STAY[1]), rear_reading(LEAVE[1])], atol=2e-3
         )
-        s = DISC(obs)
         out = env.step(np.array([0, 0]))  # forward, away from the wall
-        s_next = DISC(out.obs)
         assert list(out.terminated) == [False, True] and not out.truncated.any()
         assert out.reward[0] == 0.0
-        want = q[s[1], 0] if rule == "paper" else GAMMA * q[s_next[1]].max()
-        assert out.reward[1] == pytest.approx(want)
+        want = exit_reward_of(rule, q, obs[1], 0, 0.0, out.obs[1], False)
+        assert want != 0 and out.reward[1] == pytest.approx(want, rel=1e-5)
         assert env.in_skill(out.obs).tolist() == [True, False]
     finally:
         env.close()
 
 
-def test_skill_env_reaching_the_light_is_an_exit(rule):
-    env, q = make_env("corridor", rule, [LIGHT])
+def test_skill_env_reaching_the_light_is_an_exit(rule, kind):
+    env, q = make_env("corridor", rule, [LIGHT], kind)
     try:
-        s = DISC(env.reset(np.array([0]), np.array([LIGHT])))
+        obs = env.reset(np.array([0]), np.array([LIGHT]))
         out = env.step(np.array([0]))
         assert out.terminated[0] and out.reached[0]
-        want = q[s[0], 0] if rule == "paper" else 100.0
-        assert out.reward[0] == pytest.approx(want)
+        want = exit_reward_of(rule, q, obs[0], 0, 100.0, out.obs[0], True)
+        assert out.reward[0] == pytest.approx(want, rel=1e-5)
+        assert rule == "paper" or want == 100.0
     finally:
         env.close()
 
@@ -164,9 +209,8 @@ def test_recording_batch_records_live_episodes_only(rng):
     batch = make_arena_batch("obstacles", copies=4)
     try:
         q = rng.uniform(0, 1, (DISC.n_states, 3))
-        exp, ev = record_rollouts(
-            batch, DISC, behaviour_policy(q, DISC, 0.1, rng), batch.sample_starts(rng, 6)
-        )
+        policy = behaviour_policy(greedy_policy(q, DISC), 3, 0.1, rng)
+        exp, ev = record_rollouts(batch, DISC, policy, batch.sample_starts(rng, 6))
     finally:
         batch.close()
     assert len(exp) == ev.steps.sum()  # not one tick of an idle copy
@@ -174,6 +218,7 @@ def test_recording_batch_records_live_episodes_only(rng):
     assert exp.reached.sum() == ev.success.sum()
     assert np.allclose(np.hypot(*(exp.pose_next - exp.pose)[:, :2].T)[~ev_blocked(exp)], 0.05)
     assert set(np.unique(exp.a)) <= {0, 1, 2}
+    assert np.array_equal(DISC(exp.obs), exp.s) and np.array_equal(DISC(exp.obs_next), exp.s_next)
     assert len(RecordingBatch(batch, DISC).experience()) == 0
 
 
@@ -188,7 +233,18 @@ def test_composite_policy_switches_on_the_skill():
     obs = np.zeros((2, 11), dtype=np.float32)
     obs[:, 0], obs[:, 2:] = 1.5, 1.0
     obs[1, 3] = 0.1  # one ray near: a skill state
-    assert composite_policy(q_m, q_skill, DISC, mask)(obs).tolist() == [1, 2]
+    in_skill = TabularExits(SkillRF.from_q(q_m, mask, GAMMA), DISC).in_skill
+    act = composite_policy(in_skill, greedy_policy(q_skill, DISC), greedy_policy(q_m, DISC))
+    assert act(obs).tolist() == [1, 2]
+
+
+def test_policy_agreement_counts_each_observation():
+    obs = np.arange(8, dtype=np.float32).reshape(4, 2)
+    got = policy_agreement_pair(
+        lambda o: (o[:, 0] > 1).astype(int), lambda o: np.ones(len(o), int), obs, obs[[0, 3, 3]]
+    )
+    assert got == {"agreement_uniform": 0.75, "agreement_visited": pytest.approx(2 / 3)}
+    assert np.isnan(policy_agreement_pair(np.sign, np.sign, obs[:0], obs)["agreement_uniform"])
 
 
 def test_agreement_pair_and_stochasticity():

@@ -6,7 +6,7 @@ seed, the observation transform and the network shape (``n_obs``, ``n_actions``,
 ``hidden``).
 """
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -21,9 +21,18 @@ from pipeline.config import container
 
 
 def train_dqn_run(
-    cfg: DictConfig, batch: ArenaBatch, agent: DQNConfig, meta: Mapping[str, Any]
+    cfg: DictConfig,
+    batch: ArenaBatch,
+    agent: DQNConfig,
+    meta: Mapping[str, Any],
+    make_batch: Callable[[int], Any] | None = None,
 ) -> tuple[Policy, DQNResult, dict[str, float]]:
-    """Train (``parallel.workers`` Ray workers or none), save ``q_net.pt``; the policy + metrics."""
+    """Train (``parallel.workers`` Ray workers or none), save ``q_net.pt``; the policy + metrics.
+
+    ``make_batch`` (see :func:`~pipeline.agents.dqn_train.train_dqn`) collects from another
+    environment than the configured arena, e.g. the skill MDP M'. A config without
+    ``resume`` or ``parallel`` (the retrain stage's) trains from scratch in this process.
+    """
     out = Path(cfg.out_dir)
     specs = {key: container(cfg[key]) for key in ("arena", "robot", "rf")}
     result = train_dqn(
@@ -32,9 +41,10 @@ def train_dqn_run(
         specs,
         int(cfg.seed),
         out,
-        bool(cfg.resume),
-        container(cfg.parallel),
+        bool(cfg.get("resume", False)),
+        container(cfg.parallel) if "parallel" in cfg else None,
         meta,
+        make_batch,
     )
     transform = ObsTransform.for_batch(batch)
     net_meta = {

@@ -24,7 +24,7 @@ but does not repeat the uninterrupted run's numbers. The file is removed when th
 import contextlib
 import logging
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -238,6 +238,7 @@ def train_dqn(
     resume: bool,
     parallel: Mapping[str, Any] | None = None,
     meta: Mapping[str, Any] | None = None,
+    make_batch: Callable[[int], Any] | None = None,
 ) -> DQNResult:
     """Train a DQN; ``batch`` (the caller's arena copies) serves policy selection only.
 
@@ -251,6 +252,11 @@ def train_dqn(
         parallel: the ``parallel`` group; ``workers > 0`` collects with Ray workers.
         meta: the run's config record; a checkpoint made under another one is refused
             (``agent.total_steps`` may differ: a resumed run may get a larger budget).
+        make_batch: ``num_threads -> `` an ArenaBatch-like env to collect from instead of
+            the arena of ``specs`` (the retrain stage's skill MDP M'); in-process only.
+
+    Raises:
+        ValueError: for ``make_batch`` with Ray collection workers.
 
     """
     from pipeline.arena.episodes import make_arena_batch
@@ -268,16 +274,20 @@ def train_dqn(
     env_seed = [seed, state.frames]
     parallel = parallel or {}
     workers = int(parallel.get("workers", 0))
+    if make_batch is not None and workers:
+        raise ValueError(
+            "this DQN collects from its own environment in-process: use parallel.workers=0"
+        )
+    if make_batch is None:
+
+        def make_batch(num_threads: int) -> ArenaBatch:
+            return make_arena_batch(
+                specs["arena"], robot=specs["robot"], rf=specs["rf"], num_threads=num_threads
+            )
+
     with contextlib.ExitStack() as stack:
         if workers == 0:
-            env = ArenaTorchEnv(
-                make_arena_batch(
-                    specs["arena"],
-                    robot=specs["robot"],
-                    rf=specs["rf"],
-                    num_threads=int(parallel.get("ray_threads", 0)),
-                )
-            )
+            env = ArenaTorchEnv(make_batch(int(parallel.get("ray_threads", 0))))
             env.set_seed(seed_of(env_seed))
             source: Any = LocalSource(env, learner, cfg)
         else:

@@ -7,8 +7,10 @@ Observation:
     and ``tau``; every observation outside ``S_skill`` ends the episode.
 Rewards:
     0 while the robot stays in ``S_skill``; on the transition that leaves it (or ends the
-    episode of M at the light or the boundary) the exit reward of the chosen rule
-    (:meth:`pipeline.skills.rf.SkillRF.reward`).
+    episode of M at the light or the boundary) the exit reward of the chosen rule, paid by
+    an :class:`~pipeline.skills.rf.ExitRF`: the Q-table of a tabular pi_M
+    (:class:`~pipeline.skills.rf.TabularExits`) or the frozen network of a DQN
+    (:class:`~pipeline.skills.neural.NetSkillRF`).
 Episode end:
     *terminated* on leaving the skill (that is ``tau``) or at a terminal state of M;
     *truncated* at the universal time limit (``rf.max_steps`` ticks after the reset).
@@ -18,16 +20,16 @@ Starts:
 
 Because it offers ``copies``, ``robot``, ``layout``, ``rf``, ``pose``, ``t``,
 ``sample_starts``, ``reset``, ``step``, ``check_poses`` and ``close``,
-:func:`~pipeline.agents.tabular.train_qlearning` and
-:func:`~pipeline.agents.evaluate.evaluate` drive it unchanged.
+:func:`~pipeline.agents.tabular.train_qlearning`, :func:`~pipeline.agents.evaluate.evaluate`
+and the TorchRL env :class:`~pipeline.arena.torchrl_env.ArenaTorchEnv` (so the DQN) drive
+it unchanged.
 """
 
 import numpy as np
 
-from pipeline.agents.discretise import Discretiser
 from pipeline.arena.episodes import ArenaBatch, Step
 from pipeline.mdp import RULES
-from pipeline.skills.rf import SkillRF
+from pipeline.skills.rf import ExitRF
 
 
 class SkillEnv:
@@ -36,8 +38,7 @@ class SkillEnv:
     def __init__(
         self,
         batch: ArenaBatch,
-        disc: Discretiser,
-        rf: SkillRF,
+        exits: ExitRF,
         rule: str,
         starts: np.ndarray,
     ):
@@ -52,12 +53,14 @@ class SkillEnv:
         """
         if rule not in RULES:
             raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
-        if rf.skill.shape != (disc.n_states,) or rf.n_actions != batch.robot.n_actions:
-            raise ValueError("the skill RF does not match the discretisation or the robot")
-        self.batch, self.disc, self.skill_rf, self.rule = batch, disc, rf, rule
+        if exits.n_actions != batch.robot.n_actions:
+            raise ValueError(
+                f"the skill RF has {exits.n_actions} actions, the robot {batch.robot.n_actions}"
+            )
+        self.batch, self.exits, self.rule = batch, exits, rule
         self.copies, self.robot = batch.copies, batch.robot
         self.layout, self.rf = batch.layout, batch.rf
-        self._s = np.zeros(batch.copies, dtype=np.int64)
+        self._obs = np.zeros((batch.copies, 2 + batch.robot.n_sensors), dtype=np.float32)
         self.starts = self._in_skill_poses(np.asarray(starts, dtype=np.float64).reshape(-1, 3))
         if not len(self.starts):
             raise ValueError("no start pose lies in the skill: M' has nowhere to start")
@@ -74,7 +77,7 @@ class SkillEnv:
 
     def in_skill(self, obs: np.ndarray) -> np.ndarray:
         """Bool (n,): whether observations are skill states."""
-        return self.skill_rf.skill[self.disc(obs)]
+        return self.exits.in_skill(obs)
 
     def _in_skill_poses(self, poses: np.ndarray) -> np.ndarray:
         keep = np.zeros(len(poses), dtype=bool)
@@ -101,27 +104,33 @@ class SkillEnv:
         """
         idx = np.asarray(idx)
         obs = self.batch.reset(idx, pose)
-        s = self.disc(obs[idx])
-        outside = ~self.skill_rf.skill[s]
+        outside = ~self.in_skill(obs[idx])
         if outside.any():
             x, y, yaw = np.asarray(pose, dtype=np.float64).reshape(-1, 3)[np.argmax(outside)]
             raise ValueError(
                 f"pose ({x:.3f}, {y:.3f}, {yaw:.3f}) is not in S_skill: M' cannot start there"
             )
-        self._s[idx] = s
+        self._obs[idx] = obs[idx]
         return obs
 
     def step(self, actions: np.ndarray) -> Step:
         """One tick of M' in every copy (finished copies must be reset first)."""
         actions = np.asarray(actions)
         out = self.batch.step(actions)
-        s, s_next = self._s, self.disc(out.obs)
-        left = self.skill_rf.leaves(s_next, out.terminated)
+        left = out.terminated | ~self.in_skill(out.obs)
         if np.any(out.reward[~left] != 0):
             raise ValueError("the universal reward is not 0 inside the skill (eq. 3's premise)")
-        paid = self.skill_rf.reward(self.rule, s, actions, out.reward, s_next, out.terminated)
-        reward = np.where(left, paid, 0.0)
-        self._s = s_next
+        reward = np.zeros(self.copies)
+        if left.any():
+            reward[left] = self.exits.reward(
+                self.rule,
+                self._obs[left],
+                actions[left],
+                out.reward[left],
+                out.obs[left],
+                out.terminated[left],
+            )
+        self._obs = np.array(out.obs, dtype=np.float32, copy=True)
         return Step(out.obs, reward, left, out.truncated & ~left, out.reached, out.blocked)
 
     def close(self) -> None:

@@ -6,6 +6,9 @@ transition of a copy between its ``reset`` and the tick that ends its episode, s
 :func:`~pipeline.agents.evaluate.evaluate` drives the rollouts and no second episode loop
 exists. The recorded :class:`Experience` feeds the exits of the skill RF, the start poses
 of M', the visit counts of verification and the estimated model of M.
+
+Raw observations are always recorded (a DQN's skill lives on them); the tabular states
+``s``/``s_next`` only when a discretisation is given, else they are -1.
 """
 
 from collections.abc import Callable
@@ -16,7 +19,6 @@ import numpy as np
 
 from pipeline.agents.discretise import Discretiser
 from pipeline.agents.evaluate import Evaluation, evaluate
-from pipeline.agents.qlearning import greedy
 from pipeline.arena.episodes import Step
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -26,15 +28,18 @@ Policy = Callable[[np.ndarray], np.ndarray]
 class Experience:
     """Transitions ``(s, a, r, s_next)`` in the order they happened, with poses and ends.
 
-    ``terminated`` marks transitions into a terminal state of M (light or boundary),
-    ``truncated`` the time limit; ``pose`` is the pose before the transition and
-    ``pose_next`` after it.
+    ``obs``/``obs_next`` are the raw observations (n, 11) before and after, ``s``/``s_next``
+    their tabular states (-1 without a discretisation). ``terminated`` marks transitions
+    into a terminal state of M (light or boundary), ``truncated`` the time limit; ``pose``
+    is the pose before the transition and ``pose_next`` after it.
     """
 
     s: np.ndarray
     a: np.ndarray
     r: np.ndarray
     s_next: np.ndarray
+    obs: np.ndarray
+    obs_next: np.ndarray
     terminated: np.ndarray
     truncated: np.ndarray
     reached: np.ndarray
@@ -63,6 +68,8 @@ _EMPTY = {
     "a": np.zeros(0, dtype=np.int64),
     "r": np.zeros(0),
     "s_next": np.zeros(0, dtype=np.int64),
+    "obs": np.zeros((0, 11), dtype=np.float32),
+    "obs_next": np.zeros((0, 11), dtype=np.float32),
     "terminated": np.zeros(0, dtype=bool),
     "truncated": np.zeros(0, dtype=bool),
     "reached": np.zeros(0, dtype=bool),
@@ -79,10 +86,10 @@ class RecordingBatch:
     that of the wrapped batch.
     """
 
-    def __init__(self, batch: Any, disc: Discretiser):
+    def __init__(self, batch: Any, disc: Discretiser | None = None):
         self.batch, self.disc = batch, disc
         self._live = np.zeros(batch.copies, dtype=bool)
-        self._obs = np.zeros((batch.copies, 2 + disc.n_sensors), dtype=np.float32)
+        self._obs = np.zeros((batch.copies, 2 + batch.robot.n_sensors), dtype=np.float32)
         self._chunks: list[dict[str, np.ndarray]] = []
 
     def __getattr__(self, name: str) -> Any:
@@ -101,12 +108,15 @@ class RecordingBatch:
         pose = np.array(self.batch.pose, copy=True)
         out = self.batch.step(actions)
         live = np.flatnonzero(self._live)
+        obs, obs_next = self._obs[live], np.array(out.obs[live], dtype=np.float32)
         self._chunks.append(
             {
-                "s": self.disc(self._obs[live]),
+                "s": self._states(obs),
                 "a": actions[live].astype(np.int64),
                 "r": out.reward[live].astype(np.float64),
-                "s_next": self.disc(out.obs[live]),
+                "s_next": self._states(obs_next),
+                "obs": obs,
+                "obs_next": obs_next,
                 "terminated": out.terminated[live],
                 "truncated": out.truncated[live],
                 "reached": out.reached[live],
@@ -117,6 +127,11 @@ class RecordingBatch:
         self._live[out.terminated | out.truncated] = False
         self._obs = np.array(out.obs, copy=True)
         return out
+
+    def _states(self, obs: np.ndarray) -> np.ndarray:
+        if self.disc is None:
+            return np.full(len(obs), -1, dtype=np.int64)
+        return self.disc(obs)
 
     def experience(self) -> Experience:
         """Everything recorded so far, in order."""
@@ -131,22 +146,22 @@ class RecordingBatch:
 
 
 def behaviour_policy(
-    q: np.ndarray, disc: Discretiser, epsilon: float, rng: np.random.Generator
+    greedy_policy: Policy, n_actions: int, epsilon: float, rng: np.random.Generator
 ) -> Policy:
-    """Epsilon-greedy on ``q`` (greedy ties to the lowest action, as ``greedy_policy``)."""
+    """Epsilon-greedy around a greedy policy (a random action with probability ``epsilon``)."""
 
     def act(obs: np.ndarray) -> np.ndarray:
-        best = greedy(q[disc(obs)])
+        best = greedy_policy(obs)
         if epsilon <= 0:
             return best
         explore = rng.random(len(best)) < epsilon
-        return np.where(explore, rng.integers(0, q.shape[1], len(best)), best)
+        return np.where(explore, rng.integers(0, n_actions, len(best)), best)
 
     return act
 
 
 def record_rollouts(
-    batch: Any, disc: Discretiser, policy: Policy, starts: np.ndarray
+    batch: Any, disc: Discretiser | None, policy: Policy, starts: np.ndarray
 ) -> tuple[Experience, Evaluation]:
     """One episode of ``policy`` from each start: its transitions and its evaluation."""
     recorder = RecordingBatch(batch, disc)

@@ -10,13 +10,66 @@ episode of M' and pays
   universal reward of the transition and ``V_M(s') = max_a' Q_M(s', a')`` (0 when ``s'``
   is terminal in M). Per ``(s, a)`` its mean over the observed exits is the expected
   exit reward that :func:`pipeline.mdp.skill_mdp` computes from a model.
+
+Both agents share this arithmetic (:func:`exit_reward`) and the observation-level face
+:class:`ExitRF` that :class:`~pipeline.skills.env.SkillEnv` pays with: :class:`TabularExits`
+reads the Q-table through the discretisation, :class:`~pipeline.skills.neural.NetSkillRF`
+the frozen Q-network of a DQN.
 """
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
+from pipeline.agents.discretise import Discretiser
 from pipeline.mdp import RULES
+
+
+def exit_reward(
+    rule: str,
+    q_sa: np.ndarray,
+    r: np.ndarray,
+    v_next: np.ndarray,
+    terminated: np.ndarray,
+    gamma: float,
+) -> np.ndarray:
+    """R' on exits: ``paper`` pays ``Q_M(s, a)``, ``exit_value`` ``r + gamma * V_M(s')``.
+
+    ``v_next`` is ``V_M(s') = max_a' Q_M(s', a')``; it counts 0 where ``terminated`` (s' is
+    terminal in M).
+
+    Raises:
+        ValueError: for an unknown rule.
+
+    """
+    if rule == "paper":
+        return np.asarray(q_sa, dtype=np.float64)
+    if rule == "exit_value":
+        return np.asarray(r) + gamma * np.where(terminated, 0.0, v_next)
+    raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
+
+
+class ExitRF(Protocol):
+    """R' on observations: what :class:`~pipeline.skills.env.SkillEnv` needs of a skill RF."""
+
+    @property
+    def n_actions(self) -> int:
+        """Number of actions of M (and M')."""
+
+    def in_skill(self, obs: np.ndarray) -> np.ndarray:
+        """Bool (n,): whether raw observations (n, 11) are in ``S_skill``."""
+
+    def reward(
+        self,
+        rule: str,
+        obs: np.ndarray,
+        a: np.ndarray,
+        r: np.ndarray,
+        obs_next: np.ndarray,
+        terminated: np.ndarray,
+    ) -> np.ndarray:
+        """The exit reward of transitions ``obs, a -> obs_next`` (``r``: universal reward)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,11 +123,7 @@ class SkillRF:
             ValueError: for an unknown rule.
 
         """
-        if rule == "paper":
-            return self.q_exit[s, a]
-        if rule == "exit_value":
-            return np.asarray(r) + self.gamma * np.where(terminated, 0.0, self.v[s_next])
-        raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
+        return exit_reward(rule, self.q_exit[s, a], r, self.v[s_next], terminated, self.gamma)
 
     def exit_table(
         self,
@@ -98,3 +147,39 @@ class SkillRF:
         total = np.bincount(flat, weights=paid, minlength=count.size).reshape(shape)
         mean = np.divide(total, count, out=np.full(shape, np.nan), where=count > 0)
         return mean, count
+
+
+@dataclass(frozen=True, eq=False)
+class TabularExits:
+    """:class:`ExitRF` of a tabular R': observations are read through the discretisation."""
+
+    rf: SkillRF
+    disc: Discretiser
+
+    def __post_init__(self) -> None:
+        if self.rf.skill.shape != (self.disc.n_states,):
+            raise ValueError(
+                f"the skill RF has {self.rf.skill.shape[0]} states, "
+                f"the discretisation {self.disc.n_states}"
+            )
+
+    @property
+    def n_actions(self) -> int:
+        """Number of actions of M (and M')."""
+        return self.rf.n_actions
+
+    def in_skill(self, obs: np.ndarray) -> np.ndarray:
+        """Bool (n,): whether observations fall into skill states."""
+        return self.rf.skill[self.disc(obs)]
+
+    def reward(
+        self,
+        rule: str,
+        obs: np.ndarray,
+        a: np.ndarray,
+        r: np.ndarray,
+        obs_next: np.ndarray,
+        terminated: np.ndarray,
+    ) -> np.ndarray:
+        """:meth:`SkillRF.reward` of the discretised transitions."""
+        return self.rf.reward(rule, self.disc(obs), a, r, self.disc(obs_next), terminated)

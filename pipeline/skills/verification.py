@@ -12,10 +12,10 @@
   solution of M's Bellman equation is not reproduced by any exact M').
 """
 
+from collections.abc import Callable
+
 import numpy as np
 
-from pipeline.agents.discretise import Discretiser
-from pipeline.agents.qlearning import greedy
 from pipeline.mdp import (
     RULES,
     FiniteMDP,
@@ -29,13 +29,12 @@ from pipeline.skills.experience import Experience, Policy
 
 
 def composite_policy(
-    q_m: np.ndarray, q_skill: np.ndarray, disc: Discretiser, skill: np.ndarray
+    in_skill: Callable[[np.ndarray], np.ndarray], pi_skill: Policy, pi_m: Policy
 ) -> Policy:
-    """Greedy on ``q_skill`` in skill states, greedy on ``q_m`` elsewhere."""
+    """Act with ``pi_skill`` on observations in the skill, with ``pi_m`` elsewhere."""
 
     def act(obs: np.ndarray) -> np.ndarray:
-        s = disc(obs)
-        return np.where(skill[s], greedy(q_skill[s]), greedy(q_m[s]))
+        return np.where(in_skill(obs), pi_skill(obs), pi_m(obs))
 
     return act
 
@@ -60,6 +59,22 @@ def agreement_pair(
         "agreement_uniform": share(np.unique(uniform_states)),
         "agreement_visited": share(visits),
     }
+
+
+def policy_agreement_pair(
+    pi_a: Policy, pi_b: Policy, uniform_obs: np.ndarray, visit_obs: np.ndarray
+) -> dict[str, float]:
+    """:func:`agreement_pair` for policies on observations (the neural agent's states).
+
+    ``agreement_uniform``: share of ``uniform_obs`` (each observation once) where the two
+    policies act alike; ``agreement_visited``: the same over ``visit_obs`` (one per visit).
+    NaN where a set is empty.
+    """
+
+    def share(obs: np.ndarray) -> float:
+        return float(np.mean(pi_a(obs) == pi_b(obs))) if len(obs) else float("nan")
+
+    return {"agreement_uniform": share(uniform_obs), "agreement_visited": share(visit_obs)}
 
 
 def stochasticity(exp: Experience, skill: np.ndarray, n_actions: int) -> dict[str, float]:

@@ -1,20 +1,24 @@
-"""Extract a skill RF from a trained Q-table: ``python -m pipeline.stages.extract``.
+"""Extract a skill RF from a trained agent: ``python -m pipeline.stages.extract``.
 
 ``python -m pipeline.stages.extract arena=obstacles skill=near_obstacle seed=0`` reads
-``train_dir/q_table.npz``, runs epsilon-greedy rollouts of pi_M in the arena and writes into
-``out_dir``:
+``train_dir/q_table.npz`` (``agent=dqn``: ``train_dir/q_net.pt``), runs epsilon-greedy
+rollouts of pi_M in the arena and writes into ``out_dir``:
 
-* ``skill_rf.npz``: R' of M' for both rules (``q_exit``: eq. 3's ``Q_M(s, a)``; ``v``: the
+* ``skill_rf.npz``: the observed exits (``exit_*``: poses, observations, ``s, a, r, s'`` and
+  the reward of each rule) and ``starts``, the poses where pi_M was in the skill (starts of
+  M'); tabular: R' of M' for both rules (``q_exit``: eq. 3's ``Q_M(s, a)``; ``v``: the
   ``V_M`` that ``exit_value`` pays as ``r + gamma * V_M(s')``; ``exit_value`` and
-  ``exit_count``: its per-``(s, a)`` mean and count over the observed exits), the skill
-  mask, the observed exits (``exit_*``: poses, ``s, a, r, s'`` and the reward of each rule)
-  and ``starts``, the poses where pi_M was in the skill (starts of M');
+  ``exit_count``: its per-``(s, a)`` mean and count over the observed exits) and the skill
+  mask;
+* ``q_net.pt`` (``agent=dqn`` only): R' is the frozen network of pi_M
+  (:class:`~pipeline.skills.neural.NetSkillRF`), saved with this stage's meta;
 * ``experience.npz``: every transition of the rollouts (the model of M is estimated from it);
 * ``skill_rf.png`` (the paper's Fig. 3) and ``metrics.json``.
 """
 
 import logging
 from pathlib import Path
+from typing import Any
 
 import hydra
 import numpy as np
@@ -23,43 +27,59 @@ from omegaconf import DictConfig
 import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
 from pipeline.io import save_figure, save_json, save_npz
 from pipeline.mdp import RULES
-from pipeline.skills.artefacts import arena_batch, load_q, parts, without_skill
+from pipeline.skills.artefacts import (
+    Parts,
+    PolicyM,
+    arena_batch,
+    load_net,
+    load_pi_m,
+    net_pi_m,
+    parts,
+    without_skill,
+)
 from pipeline.skills.experience import Experience, behaviour_policy, record_rollouts
 from pipeline.skills.figures import skill_rf_figure
-from pipeline.skills.rf import SkillRF
+from pipeline.skills.rf import ExitRF
 from pipeline.stages import run_or_exit, tracked_stage
 
 log = logging.getLogger(__name__)
 
 
-def exits_of(exp: Experience, rf: SkillRF) -> Experience:
+def exits_of(exp: Experience, rf: ExitRF) -> Experience:
     """The transitions of ``exp`` that leave the skill (final transitions of M')."""
-    return exp.select(rf.skill[exp.s] & rf.leaves(exp.s_next, exp.terminated))
+    leaves = exp.terminated | ~rf.in_skill(exp.obs_next)
+    return exp.select(rf.in_skill(exp.obs) & leaves)
 
 
-def exit_rewards(exits: Experience, rf: SkillRF) -> dict[str, np.ndarray]:
+def exit_rewards(exits: Experience, rf: ExitRF) -> dict[str, np.ndarray]:
     """Rule -> the reward R' pays on each exit."""
     return {
-        rule: rf.reward(rule, exits.s, exits.a, exits.r, exits.s_next, exits.terminated)
+        rule: rf.reward(rule, exits.obs, exits.a, exits.r, exits.obs_next, exits.terminated)
         for rule in RULES
     }
 
 
-def extract_metrics(exp: Experience, exits: Experience, rf: SkillRF) -> dict[str, float]:
-    """``extract/*`` and ``skill/*`` figures of the rollouts and the extracted RF."""
-    in_skill = rf.skill[exp.s]
-    paid = exit_rewards(exits, rf)
+def extract_metrics(
+    exp: Experience, exits: Experience, paid: dict[str, np.ndarray], in_skill: np.ndarray
+) -> dict[str, float]:
+    """``extract/*`` and ``skill/*`` figures of the rollouts and the extracted RF.
+
+    ``in_skill`` marks the transitions of ``exp`` taken in the skill; the counts of distinct
+    skill states and exit pairs exist for a tabular experience only.
+    """
     episodes = int(np.sum(exp.terminated | exp.truncated))
     metrics = {
         "extract/steps": float(len(exp)),
         "extract/episodes": float(episodes),
         "extract/success_rate": float(exp.reached.sum() / max(episodes, 1)),
         "skill/visit_fraction": float(in_skill.mean()) if len(exp) else 0.0,
-        "skill/states_visited": float(len(np.unique(exp.s[in_skill]))),
         "skill/exits": float(len(exits)),
-        "skill/exit_pairs": float(len(np.unique(exits.s * rf.n_actions + exits.a))),
         "skill/terminal_exits": float(exits.terminated.sum()),
     }
+    if len(exp) and np.all(exp.s >= 0):
+        metrics["skill/states_visited"] = float(len(np.unique(exp.s[in_skill])))
+        pairs = np.unique(np.column_stack([exits.s, exits.a]), axis=0)
+        metrics["skill/exit_pairs"] = float(len(pairs))
     for rule, value in paid.items():
         metrics[f"skill/{rule}/exit_reward_mean"] = float(value.mean()) if len(value) else 0.0
     if len(exits):
@@ -68,67 +88,98 @@ def extract_metrics(exp: Experience, exits: Experience, rf: SkillRF) -> dict[str
     return metrics
 
 
+def load_rf_source(p: Parts, cfg: DictConfig, meta: dict[str, Any]) -> tuple[PolicyM, Any]:
+    """pi_M from ``train_dir`` and how its R' is saved: tabular arrays or the frozen network.
+
+    Returns ``(pi_m, save)``; ``save(out, exits)`` writes the agent's own part of R' (the
+    frozen network) and returns its arrays for ``skill_rf.npz`` (the tabular R').
+    """
+    expected = without_skill(meta)
+    if not p.neural:
+        pi_m = load_pi_m(p, cfg, cfg.train_dir)
+
+        def save_table(out: Path, exits: Experience) -> dict[str, np.ndarray]:
+            rf = pi_m.exits.rf
+            mean, count = rf.exit_table(
+                "exit_value", exits.s, exits.a, exits.r, exits.s_next, exits.terminated
+            )
+            return {
+                "skill": rf.skill,
+                "q_exit": rf.q_exit,
+                "v": rf.v,
+                "exit_value": mean,
+                "exit_count": count,
+            }
+
+        return pi_m, save_table
+    from pipeline.agents.dqn import Q_NET, save_q_net
+
+    net, net_meta = load_net(cfg.train_dir, expected, p)
+
+    def save_net(out: Path, exits: Experience) -> dict[str, np.ndarray]:
+        kept = {k: net_meta[k] for k in NET_KEYS}  # the agent it was trained with, too
+        save_q_net(out / Q_NET, net, {**meta, **kept})
+        return {}
+
+    return net_pi_m(net, net_meta, p), save_net
+
+
+#: What the frozen network of R' keeps of its train stage's meta.
+NET_KEYS = ("obs_transform", "n_obs", "n_actions", "hidden", "agent")
+
+
 def run(cfg: DictConfig) -> dict[str, float]:
     """Extract the skill RF of ``cfg.skill`` from ``cfg.train_dir``; returns its metrics."""
     p = parts(cfg)
     out = Path(cfg.out_dir)
     meta = p.meta(cfg, train_dir=str(cfg.train_dir))
-    _, q = load_q(
-        Path(cfg.train_dir) / "q_table.npz", without_skill(meta), p.disc.n_states, p.n_actions
-    )
+    pi_m, save_rf = load_rf_source(p, cfg, meta)
     epsilon, episodes = float(cfg.rollout.epsilon), int(cfg.rollout.episodes)
     if not 0 <= epsilon <= 1 or episodes < 1:
         raise ValueError("rollout.epsilon must be in [0, 1] and rollout.episodes >= 1")
-    rf = SkillRF.from_q(q, p.skill_mask, p.agent.gamma)
     rng = np.random.default_rng(cfg.seed)
     batch = arena_batch(cfg)
     log.info(
-        "extract %s/%s: %d rollouts of pi_M (epsilon %.2f)",
+        "extract %s/%s/%s: %d rollouts of pi_M (epsilon %.2f)",
         batch.layout.name,
+        cfg.agent.name,
         p.skill.name,
         episodes,
         epsilon,
     )
     try:
-        policy = behaviour_policy(q, p.disc, epsilon, rng)
+        policy = behaviour_policy(pi_m.greedy, p.n_actions, epsilon, rng)
         exp, _ = record_rollouts(batch, p.disc, policy, batch.sample_starts(rng, episodes))
         layout, k_min = batch.layout, batch.rf.k_min
     finally:
         batch.close()
-    exits = exits_of(exp, rf)
+    exits = exits_of(exp, pi_m.exits)
     if not len(exits):
         raise ValueError(f"pi_M never left the skill {p.skill.name} in {episodes} rollouts")
-    paid = exit_rewards(exits, rf)
-    mean_exit_value, count = rf.exit_table(
-        "exit_value", exits.s, exits.a, exits.r, exits.s_next, exits.terminated
-    )
+    paid = exit_rewards(exits, pi_m.exits)
+    in_skill = pi_m.exits.in_skill(exp.obs)
     save_npz(
         out / "skill_rf.npz",
         meta,
-        skill=rf.skill,
-        q_exit=rf.q_exit,
-        v=rf.v,
-        exit_value=mean_exit_value,
-        exit_count=count,
-        starts=exp.pose[rf.skill[exp.s]],
+        starts=exp.pose[in_skill],
+        **save_rf(out, exits),
         **exits.arrays("exit_"),
         **{f"exit_reward_{rule}": value for rule, value in paid.items()},
     )
     save_npz(out / "experience.npz", meta, **exp.arrays())
-    title = f"skill RF of {p.skill.name} in {layout.name}"
+    title = f"skill RF of {p.skill.name} in {layout.name} ({cfg.agent.name})"
     fig = skill_rf_figure(
         layout, k_min, exits.pose_next[:, :2], paid, title, int(cfg.figure.max_dots), int(cfg.seed)
     )
     save_figure(out / "skill_rf.png", fig)
-    metrics = extract_metrics(exp, exits, rf)
+    metrics = extract_metrics(exp, exits, paid, in_skill)
     save_json(out / "metrics.json", metrics)
     log.info(
-        "%s: %d steps, %.0f%% in the skill, %d exits over %d (s, a) -> %s",
+        "%s: %d steps, %.0f%% in the skill, %d exits -> %s",
         title,
         len(exp),
         100 * metrics["skill/visit_fraction"],
         len(exits),
-        int(metrics["skill/exit_pairs"]),
         out,
     )
     return metrics

@@ -1,11 +1,12 @@
 """Learn pi_M' on the skill MDP M': ``python -m pipeline.stages.retrain``.
 
 ``python -m pipeline.stages.retrain arena=obstacles skill=near_obstacle rule=exit_value``
-reads ``extract_dir/skill_rf.npz``, wraps the arena in a
-:class:`~pipeline.skills.env.SkillEnv` (episodes start where pi_M was in the skill and end
-on leaving it, paid by ``rule``) and runs the same tabular Q-learning from scratch. Writes
-into ``out_dir``: ``q_skill.npz`` (Q_M', with its discretisation, skill and rule),
-``learning_curve.csv`` and ``metrics.json``.
+reads ``extract_dir/skill_rf.npz`` (``agent=dqn``: and the frozen ``q_net.pt``), wraps the
+arena in a :class:`~pipeline.skills.env.SkillEnv` (episodes start where pi_M was in the
+skill and end on leaving it, paid by ``rule``) and runs the same learner from scratch:
+tabular Q-learning, or a fresh DQN collecting from M' through the TorchRL env. Writes into
+``out_dir``: ``q_skill.npz`` (Q_M', with its discretisation, skill and rule; ``agent=dqn``:
+``q_net.pt``), ``learning_curve.csv`` and ``metrics.json``.
 """
 
 import logging
@@ -17,52 +18,88 @@ import numpy as np
 from omegaconf import DictConfig
 
 import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
-from pipeline.agents.evaluate import evaluate
+from pipeline.agents.evaluate import Policy, evaluate
 from pipeline.agents.tabular import greedy_policy, train_qlearning
 from pipeline.io import save_csv, save_json, save_npz
 from pipeline.mdp import RULES
-from pipeline.skills.artefacts import arena_batch, load_checked, parts
+from pipeline.skills.artefacts import (
+    Parts,
+    PolicyM,
+    arena_batch,
+    load_checked,
+    load_net,
+    net_pi_m,
+    parts,
+    tabular_pi_m,
+)
 from pipeline.skills.env import SkillEnv
 from pipeline.skills.rf import SkillRF
 from pipeline.stages import run_or_exit, tracked_stage
 
 log = logging.getLogger(__name__)
 
-#: The arrays of ``skill_rf.npz`` that M' is built from.
+#: The arrays of ``skill_rf.npz`` that a tabular M' is built from (a DQN's: ``starts``).
 SKILL_RF_ARRAYS = ("skill", "q_exit", "v", "starts")
 
 
 def load_skill_rf(
-    path: Path, expected: dict[str, Any], skill_mask: np.ndarray, gamma: float
-) -> tuple[SkillRF, np.ndarray]:
-    """R' and the start poses of M' from ``skill_rf.npz``, checked against the config."""
-    _, data = load_checked(path, expected, SKILL_RF_ARRAYS)
+    p: Parts, cfg: DictConfig, expected: dict[str, Any]
+) -> tuple[PolicyM, np.ndarray]:
+    """R' (as pi_M with its exit rewards) and the start poses of M', checked against the config.
+
+    Tabular: R' from ``extract_dir/skill_rf.npz``; DQN: the frozen network
+    ``extract_dir/q_net.pt``. The start poses come from ``skill_rf.npz`` in both cases.
+    """
+    path = Path(cfg.extract_dir) / "skill_rf.npz"
+    _, data = load_checked(path, expected, ("starts",) if p.neural else SKILL_RF_ARRAYS)
+    if p.neural:
+        return net_pi_m(*load_net(cfg.extract_dir, expected, p), p), data["starts"]
     skill = data["skill"].astype(bool)
-    if not np.array_equal(skill, skill_mask):
+    if not np.array_equal(skill, p.skill_mask):
         raise ValueError(f"{path}: its skill states differ from those of the configured skill")
-    return SkillRF(skill, data["q_exit"], data["v"], gamma), data["starts"]
+    rf = SkillRF(skill, data["q_exit"], data["v"], p.agent.gamma)
+    return tabular_pi_m(rf.q_exit, p, rf), data["starts"]
+
+
+def learn_on_skill(
+    cfg: DictConfig, p: Parts, env: SkillEnv, meta: dict[str, Any]
+) -> tuple[Policy, Any]:
+    """Train the configured agent from scratch on M' (``env``); its greedy policy + result.
+
+    Tabular: ``q_skill.npz``; DQN: ``q_net.pt`` (its collection env is a second M' of its own).
+    """
+    out, seed = Path(cfg.out_dir), int(cfg.seed)
+    if not p.neural:
+        result = train_qlearning(env, p.disc, p.agent, np.random.default_rng(seed))
+        save_npz(out / "q_skill.npz", meta, q=result.q)
+        return greedy_policy(result.q, p.disc), result
+    from pipeline.agents.dqn_stage import train_dqn_run
+
+    def skill_env(num_threads: int) -> SkillEnv:
+        return SkillEnv(arena_batch(cfg, num_threads), env.exits, env.rule, env.starts)
+
+    policy, result, _ = train_dqn_run(cfg, env, p.agent, meta, make_batch=skill_env)
+    return policy, result
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
-    """Train Q-learning on M' for ``cfg.rule``; returns its metrics."""
+    """Train the configured agent on M' for ``cfg.rule``; returns its metrics."""
     p = parts(cfg)
     rule = str(cfg.rule)
     if rule not in RULES:
         raise ValueError(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
     out = Path(cfg.out_dir)
     meta = p.meta(cfg, rule=rule, extract_dir=str(cfg.extract_dir))
-    rf, pool = load_skill_rf(
-        Path(cfg.extract_dir) / "skill_rf.npz", meta, p.skill_mask, p.agent.gamma
-    )
-    name = f"{cfg.arena.name}/{p.skill.name}/{rule}/seed {cfg.seed}"
+    pi_m, pool = load_skill_rf(p, cfg, meta)
+    name = f"{cfg.arena.name}/{cfg.agent.name}/{p.skill.name}/{rule}/seed {cfg.seed}"
     log.info("retraining %s on M': %d steps, %d start poses", name, p.agent.total_steps, len(pool))
     batch = arena_batch(cfg)
     try:
-        env = SkillEnv(batch, p.disc, rf, rule, pool)
-        result = train_qlearning(env, p.disc, p.agent, np.random.default_rng(cfg.seed))
+        env = SkillEnv(batch, pi_m.exits, rule, pool)
+        policy, result = learn_on_skill(cfg, p, env, meta)
         starts = env.sample_starts(np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes))
-        learned = evaluate(env, greedy_policy(result.q, p.disc), starts, record=0)
-        original = evaluate(env, greedy_policy(rf.q_exit, p.disc), starts, record=0)
+        learned = evaluate(env, policy, starts, record=0)
+        original = evaluate(env, pi_m.greedy, starts, record=0)
     finally:
         batch.close()
     metrics = {
@@ -74,7 +111,6 @@ def run(cfg: DictConfig) -> dict[str, float]:
         "retrain/pi_m_mean_return": float(original.returns.mean()),
         "perf/steps_per_s": result.steps / max(result.wall_s, 1e-9),
     }
-    save_npz(out / "q_skill.npz", meta, q=result.q)
     save_csv(out / "learning_curve.csv", result.history)
     save_json(out / "metrics.json", metrics)
     log.info(

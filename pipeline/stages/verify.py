@@ -30,7 +30,6 @@ import logging
 import math
 from dataclasses import fields
 from pathlib import Path
-from typing import Any
 
 import hydra
 import numpy as np
@@ -38,21 +37,23 @@ from omegaconf import DictConfig
 
 import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
 from pipeline.agents.evaluate import evaluate
-from pipeline.agents.tabular import greedy_policy
 from pipeline.io import atomic_path, save_json
 from pipeline.mdp import RULES
 from pipeline.skills.artefacts import (
+    Parts,
+    PolicyM,
     arena_batch,
     load_checked,
-    load_q,
+    load_pi_m,
+    load_pi_skill,
     parts,
-    without_skill,
 )
 from pipeline.skills.experience import Experience, record_rollouts
 from pipeline.skills.verification import (
     agreement_pair,
     composite_policy,
     exact_check,
+    policy_agreement_pair,
     skill_visits,
 )
 from pipeline.stages import run_or_exit, tracked_stage
@@ -61,70 +62,75 @@ log = logging.getLogger(__name__)
 
 
 def load_inputs(
-    cfg: DictConfig, expected: dict[str, Any], n_states: int, n_actions: int
-) -> tuple[np.ndarray, Experience, dict[str, np.ndarray]]:
-    """Q_M, the experience and Q_M' per rule, every artefact checked (before any work)."""
-    _, q_m = load_q(
-        Path(cfg.train_dir) / "q_table.npz", without_skill(expected), n_states, n_actions
-    )
+    p: Parts, cfg: DictConfig
+) -> tuple[PolicyM, Experience, dict[str, PolicyM], PolicyM | None]:
+    """pi_M, its experience, pi_M' per rule and the optional reference pi_M, all checked."""
+    pi_m = load_pi_m(p, cfg, cfg.train_dir)
     path = Path(cfg.extract_dir) / "experience.npz"
-    _, data = load_checked(path, expected, tuple(f.name for f in fields(Experience)))
+    _, data = load_checked(path, p.meta(cfg), tuple(f.name for f in fields(Experience)))
     exp = Experience.from_arrays(data)
     rules = list(cfg.retrain_dirs)
     unknown = sorted(set(rules) - set(RULES))
     if unknown or not rules:
         raise ValueError(f"retrain_dirs must map rules of {RULES} to directories, got {rules}")
-    q_skill = {rule: load_q_skill(cfg, rule, expected, n_states, n_actions) for rule in rules}
-    return q_m, exp, q_skill
+    pi_skill = {rule: load_pi_skill(p, cfg, rule, cfg.retrain_dirs[rule]) for rule in rules}
+    ref = load_pi_m(p, cfg, cfg.reference_train_dir) if cfg.get("reference_train_dir") else None
+    return pi_m, exp, pi_skill, ref
 
 
-def load_q_skill(
-    cfg: DictConfig, rule: str, expected: dict[str, Any], n_states: int, n_actions: int
-) -> np.ndarray:
-    """Q_M' of ``rule`` from ``retrain_dirs[rule]``, checked to be of that rule."""
-    path = Path(cfg.retrain_dirs[rule]) / "q_skill.npz"
-    meta, q = load_q(path, expected, n_states, n_actions)
-    made_with = meta.get("rule")
-    if made_with != rule:
-        raise ValueError(f"{path} was retrained with rule {made_with!r}, listed as {rule!r}")
-    return q
+def learned_agreement(
+    pi_m: PolicyM, other: PolicyM, exp: Experience, greedy_exp: Experience
+) -> dict[str, float]:
+    """``agreement_uniform`` / ``agreement_visited`` of ``other`` with pi_M on the skill.
+
+    Tabular: greedy actions of the Q-tables over the distinct skill states of pi_M's
+    experience / per skill visit of greedy pi_M (ties within the tolerance of
+    :func:`pipeline.mdp.agreement` agree). DQN: greedy actions of the networks over the
+    skill observations of the experience / of greedy pi_M's visits.
+    """
+    uniform, visits = (e.select(pi_m.exits.in_skill(e.obs)) for e in (exp, greedy_exp))
+    if pi_m.q is not None:
+        return agreement_pair(pi_m.q, other.q, uniform.s, visits.s)
+    return policy_agreement_pair(pi_m.greedy, other.greedy, uniform.obs, visits.obs)
 
 
 def verify_metrics(cfg: DictConfig) -> dict[str, float]:
     """Every ``skill/*`` metric of one arena x skill (the hook for experiment tracking)."""
     p = parts(cfg)
-    q_m, exp, q_skill = load_inputs(cfg, p.meta(cfg), p.disc.n_states, p.n_actions)
-    q_ref = None
-    if cfg.get("reference_train_dir"):
-        path = Path(cfg.reference_train_dir) / "q_table.npz"
-        _, q_ref = load_q(path, without_skill(p.meta(cfg)), p.disc.n_states, p.n_actions)
-    skill = p.skill_mask
+    pi_m, exp, pi_skill, ref = load_inputs(p, cfg)
+    in_skill = pi_m.exits.in_skill
     batch = arena_batch(cfg)
     try:
         starts = batch.sample_starts(np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes))
-        greedy_exp, greedy_ev = record_rollouts(batch, p.disc, greedy_policy(q_m, p.disc), starts)
+        greedy_exp, greedy_ev = record_rollouts(batch, p.disc, pi_m.greedy, starts)
         composite = {
-            rule: evaluate(batch, composite_policy(q_m, q, p.disc, skill), starts, record=0)
-            for rule, q in q_skill.items()
+            rule: evaluate(
+                batch, composite_policy(in_skill, pi.greedy, pi_m.greedy), starts, record=0
+            )
+            for rule, pi in pi_skill.items()
         }
     finally:
         batch.close()
-    visits = skill_visits(greedy_exp, skill)
-    uniform = skill_visits(exp, skill)
+    visits = int(in_skill(greedy_exp.obs).sum()) if len(greedy_exp) else 0
     metrics = {
         "skill/pi_m_success": float(greedy_ev.success.mean()),
-        "skill/pi_m_visit_fraction": float(len(visits) / max(len(greedy_exp), 1)),
-        "skill/states": float(len(np.unique(uniform))),
+        "skill/pi_m_visit_fraction": float(visits / max(len(greedy_exp), 1)),
         "skill/experience_steps": float(len(exp)),
     }
-    for rule, q in q_skill.items():
-        for key, value in agreement_pair(q_m, q, uniform, visits).items():
+    if p.neural:
+        metrics["skill/observations"] = float(in_skill(exp.obs).sum()) if len(exp) else 0.0
+    else:
+        metrics["skill/states"] = float(len(np.unique(exp.s[p.skill_mask[exp.s]])))
+    for rule, pi in pi_skill.items():
+        for key, value in learned_agreement(pi_m, pi, exp, greedy_exp).items():
             metrics[f"skill/{rule}/{key}"] = value
         metrics[f"skill/{rule}/composite_success"] = float(composite[rule].success.mean())
-    exact = exact_check(exp, skill, q_m, p.agent.gamma, visits)
-    metrics.update({f"skill/exact/{key}": value for key, value in exact.items()})
-    if q_ref is not None:
-        for key, value in agreement_pair(q_m, q_ref, uniform, visits).items():
+    if not p.neural:
+        visit_states = skill_visits(greedy_exp, p.skill_mask)
+        exact = exact_check(exp, p.skill_mask, pi_m.q, p.agent.gamma, visit_states)
+        metrics.update({f"skill/exact/{key}": value for key, value in exact.items()})
+    if ref is not None:
+        for key, value in learned_agreement(pi_m, ref, exp, greedy_exp).items():
             metrics[f"skill/baseline/{key}"] = value
     return metrics
 
@@ -155,11 +161,35 @@ def markdown(metrics: dict[str, float], title: str) -> str:
             get(f"skill/exact/{rule}/learned_q_agreement_visited"),
         ]
         lines.append(f"| {rule} | " + " | ".join(_cell(c) for c in cells) + " |")
+    if "skill/states" in metrics:
+        seen = f"skill states in pi_M's experience: {int(get('skill/states'))}"
+    else:
+        seen = f"skill observations in pi_M's experience: {int(get('skill/observations'))}"
     lines += [
         "",
-        f"- skill states in pi_M's experience: {int(get('skill/states'))} "
-        f"({int(get('skill/experience_steps'))} transitions); greedy pi_M spends "
+        f"- {seen} ({int(get('skill/experience_steps'))} transitions); greedy pi_M spends "
         f"{get('skill/pi_m_visit_fraction'):.0%} of its steps in the skill",
+    ]
+    if "skill/exact/stochastic_pairs" not in metrics:
+        lines.append(
+            "- no exact-model check: the neural agent has no discrete states to build a "
+            "model of M on"
+        )
+    else:
+        lines += exact_notes(metrics)
+    if "skill/baseline/agreement_visited" in metrics:
+        lines.append(
+            "- baseline, pi_M vs pi_M of another training seed: "
+            f"{_cell(get('skill/baseline/agreement_uniform'))} uniform, "
+            f"{_cell(get('skill/baseline/agreement_visited'))} visited"
+        )
+    return "\n".join(lines + [""])
+
+
+def exact_notes(metrics: dict[str, float]) -> list[str]:
+    """The lines of ``verify.md`` on the exact-model check (tabular agents)."""
+    get = metrics.get
+    return [
         f"- stochastic (s, a) pairs (more than one successor): "
         f"{get('skill/exact/stochastic_pairs'):.1%} of pairs, "
         f"{get('skill/exact/stochastic_transitions'):.1%} of transitions; skill pairs "
@@ -170,20 +200,13 @@ def markdown(metrics: dict[str, float], title: str) -> str:
         f"transitions: Bellman residual {get('skill/exact/bellman_residual'):.2f}, "
         f"Q_M - Q* {get('skill/exact/q_gap'):+.2f}",
     ]
-    if "skill/baseline/agreement_visited" in metrics:
-        lines.append(
-            "- baseline, pi_M vs pi_M of another training seed: "
-            f"{_cell(get('skill/baseline/agreement_uniform'))} uniform, "
-            f"{_cell(get('skill/baseline/agreement_visited'))} visited"
-        )
-    return "\n".join(lines + [""])
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
     """Compute, write and return the metrics of one arena x skill."""
     metrics = verify_metrics(cfg)
     out = Path(cfg.out_dir)
-    title = f"Hypothesis 2: {cfg.skill.name} in {cfg.arena.name} (seed {cfg.seed})"
+    title = f"Hypothesis 2: {cfg.skill.name} in {cfg.arena.name}, {cfg.agent.name} (seed {cfg.seed})"
     save_json(out / "verify.json", metrics)
     with atomic_path(out / "verify.md") as tmp:
         tmp.write_text(markdown(metrics, title))
