@@ -187,3 +187,135 @@ def test_cli_threshold_off_the_discretisation_is_refused(trained, tmp_path):
     )
     assert proc.returncode != 0
     assert "error: skill near_obstacle: threshold 0.2 cannot be expressed" in proc.stderr
+
+
+# --- the neural agent: R' is the frozen network -------------------------------------------
+
+TINY_DQN = [
+    "agent=dqn",
+    "agent.total_steps=2048",
+    "agent.network.hidden=[32,32]",
+    "agent.buffer.size=10000",
+    "agent.buffer.batch_size=64",
+    "agent.buffer.warmup_frames=256",
+    "agent.collector.ticks_per_batch=8",
+    "agent.collector.epsilon_frames=1024",
+    "agent.log_every_steps=512",
+    "agent.checkpoint.every_steps=0",
+]
+
+
+@pytest.fixture(scope="module")
+def dqn_trained(tmp_path_factory):
+    """A tiny corridor DQN (the train stage's own ``q_net.pt``)."""
+    out = tmp_path_factory.mktemp("train-dqn")
+    args = ["arena=corridor", "arena.copies=8", f"out_dir={out}", *TINY_DQN, *TINY_EVAL]
+    train.run(train_config(*args, "agent.select_episodes=0"))
+    return out
+
+
+@pytest.fixture(scope="module")
+def dqn_extracted(dqn_trained, tmp_path_factory):
+    out = tmp_path_factory.mktemp("extract-dqn")
+    args = stage_args(train_dir=dqn_trained, out_dir=out)
+    cfg = config("extract", *args, *TINY_DQN, "rollout.episodes=24", "rollout.epsilon=0.3")
+    return out, extract.run(cfg)
+
+
+def q_of(train_dir):
+    """Q_theta of raw observations, in the units of eq. 1, as the train stage saved it."""
+    import torch
+
+    from pipeline.agents.dqn import load_q_net
+    from pipeline.arena.torchrl_env import ObsTransform
+
+    net, meta = load_q_net(train_dir)
+    transform = ObsTransform.from_dict(meta["obs_transform"])
+    scale = meta["agent"]["loss"]["reward_scale"]
+    return lambda obs: net(torch.from_numpy(transform(obs))).detach().numpy() / scale
+
+
+def test_dqn_extract_freezes_the_network_and_pays_it_on_exits(dqn_extracted, dqn_trained):
+    import torch
+
+    out, metrics = dqn_extracted
+    for name in ("skill_rf.npz", "q_net.pt", "experience.npz", "skill_rf.png", "metrics.json"):
+        assert (out / name).stat().st_size > 0, name
+    frozen = torch.load(out / "q_net.pt", weights_only=True)
+    trained = torch.load(dqn_trained / "q_net.pt", weights_only=True)
+    assert frozen["meta"]["skill"]["name"] == "near_obstacle"
+    assert all(torch.equal(frozen["state_dict"][k], v) for k, v in trained["state_dict"].items())
+    meta, rf = load_npz(out / "skill_rf.npz")
+    assert "discretisation" not in meta and meta["agent"]["name"] == "dqn"
+    # every exit is taken from a skill observation and leaves it (or ends M), paid by the rule
+    obs, obs_next, done = rf["exit_obs"], rf["exit_obs_next"], rf["exit_terminated"]
+    near = lambda o: (o[:, 2:] < 0.3).any(axis=1)  # noqa: E731  (near_obstacle on raw rays)
+    assert len(obs) == metrics["skill/exits"] > 0
+    assert near(obs).all() and np.all(done | ~near(obs_next))
+    q = q_of(dqn_trained)
+    paper = q(obs)[np.arange(len(obs)), rf["exit_a"]]
+    assert np.allclose(rf["exit_reward_paper"], paper, rtol=1e-5)
+    exit_value = rf["exit_r"] + 0.98 * np.where(done, 0, q(obs_next).max(1))
+    assert np.allclose(rf["exit_reward_exit_value"], exit_value, rtol=1e-5)
+    assert len(rf["starts"]) > 0
+
+
+@pytest.fixture(scope="module")
+def dqn_retrained(dqn_extracted, tmp_path_factory):
+    dirs, metrics = {}, {}
+    for rule in ("paper", "exit_value"):
+        out = tmp_path_factory.mktemp(f"retrain-dqn-{rule}")
+        args = stage_args(extract_dir=dqn_extracted[0], out_dir=out)
+        cfg = config("retrain", *args, f"rule={rule}", *TINY_DQN, *TINY_EVAL)
+        metrics[rule], dirs[rule] = retrain.run(cfg), out
+    return dirs, metrics
+
+
+def test_dqn_retrain_trains_a_fresh_network_on_m_prime(dqn_retrained):
+    import torch
+
+    dirs, metrics = dqn_retrained
+    for rule, out in dirs.items():
+        saved = torch.load(out / "q_net.pt", weights_only=True)
+        assert saved["meta"]["rule"] == rule and saved["meta"]["skill"]["name"] == "near_obstacle"
+        assert metrics[rule]["retrain/steps"] >= 2048
+        assert metrics[rule]["retrain/mean_steps"] < 500  # M' ends on leaving the skill
+        assert (out / "learning_curve.csv").is_file() and not (out / "q_skill.npz").exists()
+
+
+def test_dqn_verify_compares_networks_on_skill_observations(
+    dqn_trained, dqn_extracted, dqn_retrained, tmp_path
+):
+    dirs, _ = dqn_retrained
+    args = stage_args(
+        train_dir=dqn_trained,
+        extract_dir=dqn_extracted[0],
+        out_dir=tmp_path,
+        **{f"retrain_dirs.{rule}": d for rule, d in dirs.items()},
+    )
+    metrics = verify.run(config("verify", *args, "agent=dqn", *TINY_EVAL))
+    visited = metrics["skill/pi_m_visit_fraction"] > 0
+    for rule in ("paper", "exit_value"):
+        for key in ("agreement_uniform", "composite_success"):
+            assert 0 <= metrics[f"skill/{rule}/{key}"] <= 1
+        # NaN exactly when greedy pi_M never enters the skill (a tiny net may not)
+        assert (0 <= metrics[f"skill/{rule}/agreement_visited"] <= 1) == visited
+    assert not any(k.startswith("skill/exact/") for k in metrics)
+    assert metrics["skill/pi_m_success"] == pytest.approx(
+        json.loads((dqn_trained / "metrics.json").read_text())["eval/success_rate"]
+    )
+    assert "no exact-model check" in (tmp_path / "verify.md").read_text()
+    assert metrics["skill/observations"] > 0
+
+
+def test_agents_do_not_mix(trained, dqn_trained, extracted, tmp_path):
+    with pytest.raises(FileNotFoundError, match=r"q_net.pt not found: train a DQN first"):
+        extract.run(
+            config("extract", *stage_args(train_dir=trained, out_dir=tmp_path), "agent=dqn")
+        )
+    with pytest.raises(FileNotFoundError, match=r"q_table.npz not found"):
+        extract.run(config("extract", *stage_args(train_dir=dqn_trained, out_dir=tmp_path)))
+    args = stage_args(extract_dir=extracted[0], out_dir=tmp_path / "x")
+    with pytest.raises(ValueError, match=r"made with another agent: 'qlearning' there, 'dqn'"):
+        retrain.run(config("retrain", *args, "agent=dqn"))
+    assert not (tmp_path / "x").exists()
