@@ -79,6 +79,7 @@ stages:
       - pipeline/mdp
       - pipeline/agents
       - pipeline/arena
+      - conf/retrain_agent        # the budget on M' of agents that have one (dqn)
       - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
     params:
       - conf/retrain.yaml:
@@ -173,6 +174,9 @@ metrics:
   - artifacts/verify/obstacles-qlearning-near_obstacle-seed0/verify.json
   - artifacts/verify/wall_hole-qlearning-near_obstacle-seed0/verify.json
   - artifacts/verify/corridor-qlearning-near_obstacle-seed0/verify.json
+  - artifacts/verify/obstacles-dqn-near_obstacle-seed0/verify.json
+  - artifacts/verify/wall_hole-dqn-near_obstacle-seed0/verify.json
+  - artifacts/verify/corridor-dqn-near_obstacle-seed0/verify.json
 
 # `dvc plots show` -> dvc_plots/index.html
 plots:

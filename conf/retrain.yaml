@@ -1,7 +1,8 @@
 # Learn pi_M' from scratch on the skill MDP M' (SkillEnv), one exit rule per run:
 #   python -m pipeline.stages.retrain arena=obstacles skill=near_obstacle rule=exit_value seed=0
 # Same algorithm and settings as train (conf/agent), except policy selection: M' has no
-# success criterion, so the final Q-table is kept (agent.select_episodes: 0).
+# success criterion, so the final Q-table or network is kept (agent.select_episodes: 0),
+# and for agents with a conf/retrain_agent/<agent>.yaml (dqn) the budget on M'.
 defaults:
   - arena: obstacles
   - agent: qlearning
@@ -9,6 +10,7 @@ defaults:
   - rf: universal
   - skill: near_obstacle
   - tracking: local         # MLflow: one run per stage job (tracking=off: none)
+  - optional retrain_agent@agent: ${agent}   # conf/retrain_agent/<agent>.yaml: the budget on M'
   - _self_
   - experiment: null       # conf/experiment/: changes on top of all of the above
 

@@ -6,5 +6,5 @@ seed: 0                  # one training seed per arena x agent
 experiment: full         # conf/experiment/<name>.yaml on top of every stage's config (smoke: tiny)
 arenas: [obstacles, wall_hole, corridor]
 agents: [qlearning, dqn]      # train + transfer + report
-skill_agents: [qlearning]     # extract, retrain, verify (Hypothesis 2)
+skill_agents: [qlearning, dqn]   # extract, retrain, verify (Hypothesis 2)
 skills: [near_obstacle]

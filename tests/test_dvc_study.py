@@ -44,7 +44,7 @@ def clone(tmp_path_factory) -> Path:
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(REPO / name, dest / name)
     study = yaml.safe_load((dest / "conf/study.yaml").read_text())
-    study.update(experiment="smoke", arenas=ARENAS, agents=AGENTS, skill_agents=["qlearning"])
+    study.update(experiment="smoke", arenas=ARENAS, agents=AGENTS, skill_agents=AGENTS)
     (dest / "conf/study.yaml").write_text(yaml.safe_dump(study))
     sh(dest, "git", "init", "-q")
     sh(dest, "git", "add", "-A")
@@ -63,13 +63,14 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
     }
     assert ran == {
         *(f"train@{a}-{g}" for a in ARENAS for g in AGENTS),
-        *(f"extract@{a}-qlearning-near_obstacle" for a in ARENAS),
+        *(f"extract@{a}-{g}-near_obstacle" for a in ARENAS for g in AGENTS),
         *(
-            f"retrain@{a}-qlearning-near_obstacle-{r}"
+            f"retrain@{a}-{g}-near_obstacle-{r}"
             for a in ARENAS
+            for g in AGENTS
             for r in ("paper", "exit_value")
         ),
-        *(f"verify@{a}-qlearning-near_obstacle" for a in ARENAS),
+        *(f"verify@{a}-{g}-near_obstacle" for a in ARENAS for g in AGENTS),
         "transfer",
         "report",
     }
@@ -113,12 +114,17 @@ def test_editing_one_arena_marks_only_its_stages_and_the_summaries(clone, first_
     finally:
         path.write_text(original)
     assert changed == {
-        "train@corridor-qlearning",
-        "train@corridor-dqn",
-        "extract@corridor-qlearning-near_obstacle",
-        "retrain@corridor-qlearning-near_obstacle-paper",
-        "retrain@corridor-qlearning-near_obstacle-exit_value",
-        "verify@corridor-qlearning-near_obstacle",
+        *(
+            f"{stage}@corridor-{agent}{rest}"
+            for agent in AGENTS
+            for stage, rest in (
+                ("train", ""),
+                ("extract", "-near_obstacle"),
+                ("retrain", "-near_obstacle-paper"),
+                ("retrain", "-near_obstacle-exit_value"),
+                ("verify", "-near_obstacle"),
+            )
+        ),
         "transfer",  # every policy in every arena
         "report",  # Fig. 1 draws every arena
     }
