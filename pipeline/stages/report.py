@@ -8,6 +8,7 @@ Reads the artefacts of the study (``conf/study.yaml``) and writes into ``out_dir
 """
 
 import logging
+import math
 import shutil
 from pathlib import Path
 from typing import Any
@@ -102,7 +103,9 @@ def index_md(cfg: DictConfig, data: dict[str, Any], h2_rows: list[dict[str, Any]
             "pi_M on the skill states: learned agreement (weighted by pi_M's visits, and "
             "uniform), the exact-model check (M estimated from pi_M's experience, M and M' "
             "solved exactly) and the success in M of pi_M' inside the skill with pi_M "
-            "outside (`composite success`, next to pi_M's own).",
+            "outside (`composite success`, next to pi_M's own). For the DQN the skill "
+            "states are the skill observations (the predicate on the raw sensors), R' is the "
+            "frozen network of pi_M and there is no exact model (n/a).",
             "",
             markdown_table(h2_rows, H2_COLUMNS, H2_LABELS),
             "",
@@ -169,6 +172,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
             f"h2/{r['case']}/{column}": r[column]
             for r in h2_rows
             for column in ("agreement_visited", "exact_agreement_visited", "composite_success")
+            if not math.isnan(r[column])  # a DQN has no exact model: no key, not NaN
         },
     }
     save_json(out / "summary.json", summary)

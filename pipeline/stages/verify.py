@@ -206,7 +206,9 @@ def run(cfg: DictConfig) -> dict[str, float]:
     """Compute, write and return the metrics of one arena x skill."""
     metrics = verify_metrics(cfg)
     out = Path(cfg.out_dir)
-    title = f"Hypothesis 2: {cfg.skill.name} in {cfg.arena.name}, {cfg.agent.name} (seed {cfg.seed})"
+    title = (
+        f"Hypothesis 2: {cfg.skill.name} in {cfg.arena.name}, {cfg.agent.name} (seed {cfg.seed})"
+    )
     save_json(out / "verify.json", metrics)
     with atomic_path(out / "verify.md") as tmp:
         tmp.write_text(markdown(metrics, title))
