@@ -309,7 +309,9 @@ def test_dqn_verify_compares_networks_on_skill_observations(
 
 
 def test_agents_do_not_mix(trained, dqn_trained, extracted, tmp_path):
-    with pytest.raises(FileNotFoundError, match=r"q_net.pt not found: train a DQN first"):
+    with pytest.raises(
+        FileNotFoundError, match=r"q_net.pt not found: run the train stage with agent=dqn"
+    ):
         extract.run(
             config("extract", *stage_args(train_dir=trained, out_dir=tmp_path), "agent=dqn")
         )
@@ -318,4 +320,18 @@ def test_agents_do_not_mix(trained, dqn_trained, extracted, tmp_path):
     args = stage_args(extract_dir=extracted[0], out_dir=tmp_path / "x")
     with pytest.raises(ValueError, match=r"made with another agent: 'qlearning' there, 'dqn'"):
         retrain.run(config("retrain", *args, "agent=dqn"))
+    assert not (tmp_path / "x").exists()
+
+
+def test_dqn_verify_names_the_missing_retrain(dqn_trained, dqn_extracted, tmp_path):
+    args = stage_args(
+        train_dir=dqn_trained,
+        extract_dir=dqn_extracted[0],
+        out_dir=tmp_path / "x",
+        **{f"retrain_dirs.{rule}": tmp_path / rule for rule in ("paper", "exit_value")},
+    )
+    with pytest.raises(
+        FileNotFoundError, match=rf"{tmp_path}/paper/q_net.pt not found: run the retrain stage"
+    ):
+        verify.run(config("verify", *args, "agent=dqn"))
     assert not (tmp_path / "x").exists()

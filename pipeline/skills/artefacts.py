@@ -197,12 +197,24 @@ def tabular_pi_m(q: np.ndarray, p: Parts, rf: SkillRF | None = None) -> PolicyM:
     return PolicyM(greedy_policy(q, p.disc), TabularExits(rf, p.disc), q)
 
 
-def load_net(directory: str | Path, expected: Mapping[str, Any], p: Parts) -> tuple[Any, dict]:
-    """The ``q_net.pt`` in ``directory`` and its meta, checked against ``expected``."""
+def load_net(
+    directory: str | Path, expected: Mapping[str, Any], p: Parts, stage: str
+) -> tuple[Any, dict]:
+    """The ``q_net.pt`` that ``stage`` wrote into ``directory`` and its meta, checked.
+
+    Raises:
+        FileNotFoundError: naming the file and the stage to run (``agent=dqn``).
+        ValueError: if its meta does not match ``expected`` or the robot's actions.
+
+    """
     from pipeline.agents.dqn import Q_NET, load_q_net
 
-    net, meta = load_q_net(directory)
     path = Path(directory) / Q_NET
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"artefact {path} not found: run the {stage} stage with agent=dqn first"
+        )
+    net, meta = load_q_net(directory)
     check_meta(meta, expected, path)
     if int(meta["n_actions"]) != p.n_actions:
         raise ValueError(f"{path}: the network has {meta['n_actions']} actions, not {p.n_actions}")
@@ -225,7 +237,7 @@ def load_pi_m(p: Parts, cfg: DictConfig, directory: str | Path) -> PolicyM:
     """pi_M of the train stage in ``directory`` (``q_table.npz`` or ``q_net.pt``), checked."""
     expected = without_skill(p.meta(cfg))
     if p.neural:
-        return net_pi_m(*load_net(directory, expected, p), p)
+        return net_pi_m(*load_net(directory, expected, p, "train"), p)
     _, q = load_q(Path(directory) / "q_table.npz", expected, p.disc.n_states, p.n_actions)
     return tabular_pi_m(q, p)
 
@@ -236,7 +248,7 @@ def load_pi_skill(p: Parts, cfg: DictConfig, rule: str, directory: str | Path) -
     if p.neural:
         from pipeline.agents.dqn import Q_NET
 
-        net, meta = load_net(directory, expected, p)
+        net, meta = load_net(directory, expected, p, "retrain")
         path = Path(directory) / Q_NET
         policy = net_pi_m(net, meta, p)
     else:

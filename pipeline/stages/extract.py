@@ -114,7 +114,7 @@ def load_rf_source(p: Parts, cfg: DictConfig, meta: dict[str, Any]) -> tuple[Pol
         return pi_m, save_table
     from pipeline.agents.dqn import Q_NET, save_q_net
 
-    net, net_meta = load_net(cfg.train_dir, expected, p)
+    net, net_meta = load_net(cfg.train_dir, expected, p, "train")
 
     def save_net(out: Path, exits: Experience) -> dict[str, np.ndarray]:
         kept = {k: net_meta[k] for k in NET_KEYS}  # the agent it was trained with, too

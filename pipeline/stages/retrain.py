@@ -53,7 +53,7 @@ def load_skill_rf(
     path = Path(cfg.extract_dir) / "skill_rf.npz"
     _, data = load_checked(path, expected, ("starts",) if p.neural else SKILL_RF_ARRAYS)
     if p.neural:
-        return net_pi_m(*load_net(cfg.extract_dir, expected, p), p), data["starts"]
+        return net_pi_m(*load_net(cfg.extract_dir, expected, p, "extract"), p), data["starts"]
     skill = data["skill"].astype(bool)
     if not np.array_equal(skill, p.skill_mask):
         raise ValueError(f"{path}: its skill states differ from those of the configured skill")
