@@ -53,3 +53,20 @@ def test_episode_is_truncated_at_the_time_limit_not_terminated():
     assert [bool(o.truncated[0]) for o in outs] == [False, False, True]
     assert not any(o.terminated[0] for o in outs)
     batch.close()
+
+
+@pytest.mark.parametrize("arena", ["obstacles", "wall_hole", "corridor"])
+def test_only_robots_take_part_in_contacts(arena, rng):
+    """Joined walls overlap; static pairs must not fill the contact list every tick."""
+    batch = make_arena_batch(arena, copies=4)
+    try:
+        batch.reset(np.arange(4), batch.sample_starts(rng, 4))
+        for _ in range(20):
+            batch.step(rng.integers(0, 3, 4))
+        core = batch.core
+        core.client.performCollisionDetection()
+        robots = set(core.bodies.tolist())
+        contacts = core.client.getContactPoints()
+        assert all(c[1] in robots or c[2] in robots for c in contacts)
+    finally:
+        batch.close()

@@ -25,7 +25,9 @@ from pybullet_utils.bullet_client import BulletClient
 from pipeline.arena.layout import Layout
 from pipeline.arena.robot import RobotSpec, light_sensor, propose_moves
 
-OBSTACLE_GROUP, ROBOT_GROUP = 1, 2
+#: Collision groups. A PyBullet ray belongs to group 1 (Bullet's DefaultFilter) and hits the
+#: bodies whose group is in its mask and whose mask holds group 1.
+RAY_GROUP, OBSTACLE_GROUP, ROBOT_GROUP = 1, 2, 4
 OBSTACLE_HEIGHT = 0.4
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
@@ -88,9 +90,10 @@ class BatchedArena:
                     baseOrientation=c.getQuaternionFromEuler([0, 0, yaw]),
                     useMaximalCoordinates=True,
                 )
-                c.setCollisionFilterGroupMask(
-                    body, -1, OBSTACLE_GROUP, OBSTACLE_GROUP | ROBOT_GROUP
-                )
+                # Obstacles meet robots and rays, not each other: walls that join (corridor,
+                # wall_hole) overlap, and those static pairs would add 16 penetrating contacts
+                # per corridor copy to every tick's contact list.
+                c.setCollisionFilterGroupMask(body, -1, OBSTACLE_GROUP, ROBOT_GROUP | RAY_GROUP)
         sphere = c.createCollisionShape(p.GEOM_SPHERE, radius=self.robot.radius)
         self.bodies = np.array(
             [
