@@ -68,8 +68,6 @@ _EMPTY = {
     "a": np.zeros(0, dtype=np.int64),
     "r": np.zeros(0),
     "s_next": np.zeros(0, dtype=np.int64),
-    "obs": np.zeros((0, 11), dtype=np.float32),
-    "obs_next": np.zeros((0, 11), dtype=np.float32),
     "terminated": np.zeros(0, dtype=bool),
     "truncated": np.zeros(0, dtype=bool),
     "reached": np.zeros(0, dtype=bool),
@@ -136,7 +134,8 @@ class RecordingBatch:
     def experience(self) -> Experience:
         """Everything recorded so far, in order."""
         if not self._chunks:
-            return Experience(**_EMPTY)
+            no_obs = np.zeros((0, self._obs.shape[1]), dtype=np.float32)
+            return Experience(**_EMPTY, obs=no_obs, obs_next=no_obs)
         return Experience(
             **{
                 f.name: np.concatenate([c[f.name] for c in self._chunks])
