@@ -28,8 +28,6 @@ import pipeline.schema  # noqa: F401  (registers the config schemas of the group
 from pipeline.io import save_figure, save_json, save_npz
 from pipeline.mdp import RULES
 from pipeline.skills.artefacts import (
-    Parts,
-    PolicyM,
     arena_batch,
     load_net,
     load_pi_m,
@@ -39,7 +37,7 @@ from pipeline.skills.artefacts import (
 )
 from pipeline.skills.experience import Experience, behaviour_policy, record_rollouts
 from pipeline.skills.figures import skill_rf_figure
-from pipeline.skills.rf import ExitRF
+from pipeline.skills.rf import ExitRF, SkillRF
 from pipeline.stages import run_or_exit, tracked_stage
 
 log = logging.getLogger(__name__)
@@ -88,44 +86,30 @@ def extract_metrics(
     return metrics
 
 
-def load_rf_source(p: Parts, cfg: DictConfig, meta: dict[str, Any]) -> tuple[PolicyM, Any]:
-    """pi_M from ``train_dir`` and how its R' is saved: tabular arrays or the frozen network.
+def tabular_rf_arrays(rf: SkillRF, exits: Experience) -> dict[str, np.ndarray]:
+    """The tabular R' as ``skill_rf.npz`` keeps it, with the per-``(s, a)`` exit_value mean."""
+    mean, count = rf.exit_table(
+        "exit_value", exits.s, exits.a, exits.r, exits.s_next, exits.terminated
+    )
+    return {
+        "skill": rf.skill,
+        "q_exit": rf.q_exit,
+        "v": rf.v,
+        "exit_value": mean,
+        "exit_count": count,
+    }
 
-    Returns ``(pi_m, save)``; ``save(out, exits)`` writes the agent's own part of R' (the
-    frozen network) and returns its arrays for ``skill_rf.npz`` (the tabular R').
-    """
-    expected = without_skill(meta)
-    if not p.neural:
-        pi_m = load_pi_m(p, cfg, cfg.train_dir)
 
-        def save_table(out: Path, exits: Experience) -> dict[str, np.ndarray]:
-            rf = pi_m.exits.rf
-            mean, count = rf.exit_table(
-                "exit_value", exits.s, exits.a, exits.r, exits.s_next, exits.terminated
-            )
-            return {
-                "skill": rf.skill,
-                "q_exit": rf.q_exit,
-                "v": rf.v,
-                "exit_value": mean,
-                "exit_count": count,
-            }
+#: What the frozen network of R' keeps of its train stage's meta (the agent it was trained
+#: with, too: its reward scale).
+NET_KEYS = ("obs_transform", "n_obs", "n_actions", "hidden", "agent")
 
-        return pi_m, save_table
+
+def save_frozen_net(out: Path, net: Any, net_meta: dict[str, Any], meta: dict[str, Any]) -> None:
+    """R' of a DQN: its network as ``out/q_net.pt``, under this stage's meta."""
     from pipeline.agents.dqn import Q_NET, save_q_net
 
-    net, net_meta = load_net(cfg.train_dir, expected, p, "train")
-
-    def save_net(out: Path, exits: Experience) -> dict[str, np.ndarray]:
-        kept = {k: net_meta[k] for k in NET_KEYS}  # the agent it was trained with, too
-        save_q_net(out / Q_NET, net, {**meta, **kept})
-        return {}
-
-    return net_pi_m(net, net_meta, p), save_net
-
-
-#: What the frozen network of R' keeps of its train stage's meta.
-NET_KEYS = ("obs_transform", "n_obs", "n_actions", "hidden", "agent")
+    save_q_net(out / Q_NET, net, {**meta, **{k: net_meta[k] for k in NET_KEYS}})
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
@@ -133,7 +117,11 @@ def run(cfg: DictConfig) -> dict[str, float]:
     p = parts(cfg)
     out = Path(cfg.out_dir)
     meta = p.meta(cfg, train_dir=str(cfg.train_dir))
-    pi_m, save_rf = load_rf_source(p, cfg, meta)
+    if p.neural:
+        net, net_meta = load_net(cfg.train_dir, without_skill(meta), p, "train")
+        pi_m = net_pi_m(net, net_meta, p)
+    else:
+        pi_m = load_pi_m(p, cfg, cfg.train_dir)
     epsilon, episodes = float(cfg.rollout.epsilon), int(cfg.rollout.episodes)
     if not 0 <= epsilon <= 1 or episodes < 1:
         raise ValueError("rollout.epsilon must be in [0, 1] and rollout.episodes >= 1")
@@ -162,10 +150,12 @@ def run(cfg: DictConfig) -> dict[str, float]:
         out / "skill_rf.npz",
         meta,
         starts=exp.pose[in_skill],
-        **save_rf(out, exits),
+        **({} if p.neural else tabular_rf_arrays(pi_m.exits.rf, exits)),
         **exits.arrays("exit_"),
         **{f"exit_reward_{rule}": value for rule, value in paid.items()},
     )
+    if p.neural:
+        save_frozen_net(out, net, net_meta, meta)
     save_npz(out / "experience.npz", meta, **exp.arrays())
     title = f"skill RF of {p.skill.name} in {layout.name} ({cfg.agent.name})"
     fig = skill_rf_figure(

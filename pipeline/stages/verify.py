@@ -54,7 +54,6 @@ from pipeline.skills.verification import (
     composite_policy,
     exact_check,
     policy_agreement_pair,
-    skill_visits,
 )
 from pipeline.stages import run_or_exit, tracked_stage
 
@@ -79,16 +78,15 @@ def load_inputs(
 
 
 def learned_agreement(
-    pi_m: PolicyM, other: PolicyM, exp: Experience, greedy_exp: Experience
+    pi_m: PolicyM, other: PolicyM, uniform: Experience, visits: Experience
 ) -> dict[str, float]:
     """``agreement_uniform`` / ``agreement_visited`` of ``other`` with pi_M on the skill.
 
-    Tabular: greedy actions of the Q-tables over the distinct skill states of pi_M's
-    experience / per skill visit of greedy pi_M (ties within the tolerance of
-    :func:`pipeline.mdp.agreement` agree). DQN: greedy actions of the networks over the
-    skill observations of the experience / of greedy pi_M's visits.
+    ``uniform``: the skill transitions of pi_M's experience; ``visits``: those of greedy
+    pi_M's runs. Tabular: greedy actions of the Q-tables over the distinct skill states of
+    ``uniform`` / per visit (ties within the tolerance of :func:`pipeline.mdp.agreement`
+    agree). DQN: greedy actions of the networks over the observations of each.
     """
-    uniform, visits = (e.select(pi_m.exits.in_skill(e.obs)) for e in (exp, greedy_exp))
     if pi_m.q is not None:
         return agreement_pair(pi_m.q, other.q, uniform.s, visits.s)
     return policy_agreement_pair(pi_m.greedy, other.greedy, uniform.obs, visits.obs)
@@ -111,26 +109,25 @@ def verify_metrics(cfg: DictConfig) -> dict[str, float]:
         }
     finally:
         batch.close()
-    visits = int(in_skill(greedy_exp.obs).sum()) if len(greedy_exp) else 0
+    uniform, visits = (e.select(in_skill(e.obs)) for e in (exp, greedy_exp))
     metrics = {
         "skill/pi_m_success": float(greedy_ev.success.mean()),
-        "skill/pi_m_visit_fraction": float(visits / max(len(greedy_exp), 1)),
+        "skill/pi_m_visit_fraction": float(len(visits) / max(len(greedy_exp), 1)),
         "skill/experience_steps": float(len(exp)),
     }
     if p.neural:
-        metrics["skill/observations"] = float(in_skill(exp.obs).sum()) if len(exp) else 0.0
+        metrics["skill/observations"] = float(len(uniform))
     else:
-        metrics["skill/states"] = float(len(np.unique(exp.s[p.skill_mask[exp.s]])))
+        metrics["skill/states"] = float(len(np.unique(uniform.s)))
     for rule, pi in pi_skill.items():
-        for key, value in learned_agreement(pi_m, pi, exp, greedy_exp).items():
+        for key, value in learned_agreement(pi_m, pi, uniform, visits).items():
             metrics[f"skill/{rule}/{key}"] = value
         metrics[f"skill/{rule}/composite_success"] = float(composite[rule].success.mean())
     if not p.neural:
-        visit_states = skill_visits(greedy_exp, p.skill_mask)
-        exact = exact_check(exp, p.skill_mask, pi_m.q, p.agent.gamma, visit_states)
+        exact = exact_check(exp, p.skill_mask, pi_m.q, p.agent.gamma, visits.s)
         metrics.update({f"skill/exact/{key}": value for key, value in exact.items()})
     if ref is not None:
-        for key, value in learned_agreement(pi_m, ref, exp, greedy_exp).items():
+        for key, value in learned_agreement(pi_m, ref, uniform, visits).items():
             metrics[f"skill/baseline/{key}"] = value
     return metrics
 
