@@ -36,6 +36,21 @@ def rng():
     return np.random.default_rng(0)
 
 
+#: A DQN that trains in seconds (any stage composing ``conf/agent/dqn.yaml``).
+TINY_DQN = [
+    "agent=dqn",
+    "agent.total_steps=2048",
+    "agent.network.hidden=[32,32]",
+    "agent.buffer.size=10000",
+    "agent.buffer.batch_size=64",
+    "agent.buffer.warmup_frames=256",
+    "agent.collector.ticks_per_batch=8",
+    "agent.collector.epsilon_frames=1024",
+    "agent.log_every_steps=512",
+    "agent.checkpoint.every_steps=0",
+]
+
+
 def compose_config(*overrides: str, config_name: str = "config"):
     """A stage's Hydra config (``conf/<config_name>.yaml``) with ``overrides``, as it sees it."""
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import check_train_outputs, compose_config
+from conftest import TINY_DQN, check_train_outputs, compose_config
 from tensordict import TensorDict
 from test_train_stage import cli
 from torchrl.envs.utils import check_env_specs
@@ -24,20 +24,11 @@ from pipeline.stages.train import build, eval_starts, run
 REPO = Path(__file__).resolve().parents[1]
 ARENAS = ["obstacles", "wall_hole", "corridor", "open"]
 TINY = [
-    "agent=dqn",
+    *TINY_DQN,
     "tracking=off",
     "arena.copies=8",
-    "agent.total_steps=2048",
-    "agent.network.hidden=[32,32]",
-    "agent.buffer.size=10000",
-    "agent.buffer.batch_size=64",
-    "agent.buffer.warmup_frames=256",
-    "agent.collector.ticks_per_batch=8",
-    "agent.collector.epsilon_frames=1024",
     "agent.select_every_steps=1024",
     "agent.select_episodes=8",
-    "agent.log_every_steps=512",
-    "agent.checkpoint.every_steps=0",
     "eval.episodes=16",
     "eval.trajectories=4",
 ]

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import TINY_DQN
 from hydra import compose, initialize_config_dir
 from omegaconf import open_dict
 
@@ -78,15 +79,20 @@ def test_extract_writes_the_skill_rf(extracted, trained):
     assert json.loads((out / "metrics.json").read_text()) == pytest.approx(metrics)
 
 
-@pytest.fixture(scope="module")
-def retrained(extracted, tmp_path_factory):
+def retrain_both_rules(extract_dir, tmp_path_factory, name, *agent):
+    """Retrain on M' for each rule: ``(dirs, metrics)``, both keyed by rule."""
     dirs, metrics = {}, {}
     for rule in ("paper", "exit_value"):
-        out = tmp_path_factory.mktemp(f"retrain-{rule}")
-        args = stage_args(extract_dir=extracted[0], out_dir=out)
-        cfg = config("retrain", *args, f"rule={rule}", *TINY_AGENT, *TINY_EVAL)
+        out = tmp_path_factory.mktemp(f"{name}-{rule}")
+        args = stage_args(extract_dir=extract_dir, out_dir=out)
+        cfg = config("retrain", *args, f"rule={rule}", *agent, *TINY_EVAL)
         metrics[rule], dirs[rule] = retrain.run(cfg), out
     return dirs, metrics
+
+
+@pytest.fixture(scope="module")
+def retrained(extracted, tmp_path_factory):
+    return retrain_both_rules(extracted[0], tmp_path_factory, "retrain", *TINY_AGENT)
 
 
 def test_retrain_learns_on_m_prime_for_both_rules(retrained):
@@ -191,19 +197,6 @@ def test_cli_threshold_off_the_discretisation_is_refused(trained, tmp_path):
 
 # --- the neural agent: R' is the frozen network -------------------------------------------
 
-TINY_DQN = [
-    "agent=dqn",
-    "agent.total_steps=2048",
-    "agent.network.hidden=[32,32]",
-    "agent.buffer.size=10000",
-    "agent.buffer.batch_size=64",
-    "agent.buffer.warmup_frames=256",
-    "agent.collector.ticks_per_batch=8",
-    "agent.collector.epsilon_frames=1024",
-    "agent.log_every_steps=512",
-    "agent.checkpoint.every_steps=0",
-]
-
 
 @pytest.fixture(scope="module")
 def dqn_trained(tmp_path_factory):
@@ -262,13 +255,7 @@ def test_dqn_extract_freezes_the_network_and_pays_it_on_exits(dqn_extracted, dqn
 
 @pytest.fixture(scope="module")
 def dqn_retrained(dqn_extracted, tmp_path_factory):
-    dirs, metrics = {}, {}
-    for rule in ("paper", "exit_value"):
-        out = tmp_path_factory.mktemp(f"retrain-dqn-{rule}")
-        args = stage_args(extract_dir=dqn_extracted[0], out_dir=out)
-        cfg = config("retrain", *args, f"rule={rule}", *TINY_DQN, *TINY_EVAL)
-        metrics[rule], dirs[rule] = retrain.run(cfg), out
-    return dirs, metrics
+    return retrain_both_rules(dqn_extracted[0], tmp_path_factory, "retrain-dqn", *TINY_DQN)
 
 
 def test_dqn_retrain_trains_a_fresh_network_on_m_prime(dqn_retrained):
