@@ -70,3 +70,31 @@ def test_only_robots_take_part_in_contacts(arena, rng):
         assert all(c[1] in robots or c[2] in robots for c in contacts)
     finally:
         batch.close()
+
+
+def run_with_culling(arena, cull, ticks=300, k=48):
+    """Poses, blocked moves and observations of random-action episodes (seeded), and the
+    number of blocked moves."""
+    rng = np.random.default_rng(7)
+    batch = make_arena_batch(arena, copies=k)
+    batch.core.cull = cull
+    trace = [batch.reset(np.arange(k), batch.sample_starts(rng, k)).copy()]
+    blocked = 0
+    for _ in range(ticks):
+        out = batch.step(rng.choice(3, k, p=[0.6, 0.2, 0.2]))
+        trace += [batch.pose.copy(), out.blocked, out.obs]
+        blocked += int(out.blocked.sum())
+        done = np.flatnonzero(out.terminated | out.truncated)
+        if len(done):
+            trace.append(batch.reset(done, batch.sample_starts(rng, len(done))).copy())
+    batch.close()
+    return trace, blocked
+
+
+@pytest.mark.parametrize("arena", ["obstacles", "wall_hole", "corridor"])
+def test_culling_changes_no_motion_and_no_reading(arena):
+    """Skipping the rays and contact queries that cannot hit anything is invisible."""
+    (culled, blocked), (full, _) = run_with_culling(arena, True), run_with_culling(arena, False)
+    assert len(culled) == len(full)
+    assert all(np.array_equal(a, b) for a, b in zip(culled, full, strict=True))
+    assert blocked > 0  # robots did run into obstacles

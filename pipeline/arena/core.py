@@ -3,20 +3,32 @@
 Each copy has its own robot. A tick turns every robot by its action's angle, proposes a
 step forward, and asks PyBullet's collision detection (one ``performCollisionDetection``
 and one ``getContactPoints`` for all K robots) which proposals would overlap an obstacle;
-those robots keep their position (they still turn). All 9K sensor rays are then cast in
-one ``rayTestBatch`` call. Poses and observations are numpy arrays in the copy's own
-coordinates (every copy sees the same layout, shifted far apart in the world).
+those robots keep their position (they still turn). The sensor rays of all K robots are
+then cast in one ``rayTestBatch`` call. Poses and observations are numpy arrays in the
+copy's own coordinates (every copy sees the same layout, shifted far apart in the world).
 
-Collision groups (see ARENA-NOTES): obstacles are in group 1 with mask 3, robots in
-group 2 with mask 1, so robots meet obstacles but never each other. Bullet tests a ray
-(group 1, mask 1 here) against a body when ``body.group & ray.mask`` and
-``ray.group & body.mask`` are both non-zero: rays hit obstacles and pass through robots,
-so they can start at the robot centre.
+Culling (``BatchedArena.cull``, on by default): PyBullet is asked only what it could answer
+with a hit. Every obstacle is held by a rectangle (a cylinder by its square, a wall by its
+own rectangle) grown by ``CULL_PAD``; a ray that meets none of them is not cast and reads
+the full range, and a robot whose proposed centre lies outside all of them grown by its
+radius is neither moved in PyBullet nor queried for contacts (its body waits at its last
+checked pose, which touches nothing). The test costs numpy time, so it runs only for
+queries about at least ``CULL_MIN_ROBOTS`` robots at once (measured break-even: about 30;
+1.2x faster Q-learning at K=64 in ``obstacles``). The readings and motions are the same with
+culling off, bit for bit (tests/test_motion.py); only the time differs (``python -m
+pipeline.bench sim`` prints the ratio).
+
+Collision groups (see ARENA-NOTES): robots (group ``ROBOT_GROUP``) meet obstacles
+(``OBSTACLE_GROUP``) but never each other, obstacles never each other. Bullet tests a ray
+(group 1 = ``RAY_GROUP``, mask ``OBSTACLE_GROUP`` here) against a body when
+``body.group & ray.mask`` and ``ray.group & body.mask`` are both non-zero: rays hit
+obstacles and pass through robots, so they can start at the robot centre.
 """
 
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
+from operator import itemgetter
 
 import numpy as np
 import pybullet as p
@@ -30,6 +42,10 @@ from pipeline.arena.robot import RobotSpec, light_sensor, propose_moves
 RAY_GROUP, OBSTACLE_GROUP, ROBOT_GROUP = 1, 2, 4
 OBSTACLE_HEIGHT = 0.4
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)
+#: Margin (m) of the culling rectangles: far more than the millimetre by which PyBullet's
+#: shapes and ray casts differ from the layout's geometry.
+CULL_PAD = 0.05
+CULL_MIN_ROBOTS = 32
 
 
 class BatchedArena:
@@ -39,6 +55,8 @@ class BatchedArena:
         pose: (K, 3) float64 ``(x, y, yaw)`` per copy, in layout coordinates.
         timings: seconds spent in PyBullet calls since construction, by kind (``move``:
             placing the bodies, ``collision``: contact queries, ``rays``: the ray batch).
+        cull: skip the rays and contact queries that cannot hit anything (see the module
+            docstring); ``False`` asks PyBullet about every ray and every robot.
 
     """
 
@@ -57,6 +75,9 @@ class BatchedArena:
             (layout.start.y[0] + layout.start.y[1]) / 2,
         ]
         self._sensor_angles = np.asarray(robot.sensor_angles)
+        self.cull = True
+        self._ray_cull = layout.rectangles(CULL_PAD)
+        self._body_cull = layout.rectangles(robot.radius + CULL_PAD)
         self.timings = {"move": 0.0, "collision": 0.0, "rays": 0.0}
 
     def _offsets(self, copies: int) -> np.ndarray:
@@ -156,15 +177,24 @@ class BatchedArena:
         self.pose[idx] = pose
         self._move_bodies(idx, pose[:, :2])
 
+    def _culls(self, robots: int) -> bool:
+        return self.cull and robots >= CULL_MIN_ROBOTS
+
     def step(self, actions: np.ndarray) -> np.ndarray:
         """Apply one action per copy; returns the bool mask of robots whose move was blocked."""
-        everyone = np.arange(self.copies)
         proposed = propose_moves(self.pose, np.asarray(actions), self.robot)
-        self._move_bodies(everyone, proposed[:, :2])
-        blocked = self._overlapping(everyone)
+        near = (
+            np.flatnonzero(self._body_cull.hold(proposed[:, :2]))
+            if self._culls(self.copies)
+            else np.arange(self.copies)
+        )
+        blocked = np.zeros(self.copies, dtype=bool)
+        if len(near):
+            self._move_bodies(near, proposed[near, :2])
+            blocked[near] = self._overlapping(near)
         if blocked.any():
             proposed[blocked, :2] = self.pose[blocked, :2]
-            self._move_bodies(everyone[blocked], proposed[blocked, :2])
+            self._move_bodies(np.flatnonzero(blocked), proposed[blocked, :2])
         self.pose = proposed
         return blocked
 
@@ -177,22 +207,28 @@ class BatchedArena:
         """
         idx = np.arange(self.copies) if idx is None else np.asarray(idx)
         r, reach = self.robot.radius, self.robot.radius + self.robot.sensor_range
+        centre = self.pose[idx, :2]
         angles = self.pose[idx, 2:3] + self._sensor_angles  # (n, n_sensors)
-        centre = self.pose[idx, :2] + self.offsets[idx]
-        origin = np.repeat(
-            np.column_stack([centre, np.full(len(idx), self.z)]), len(self._sensor_angles), axis=0
+        end = centre[:, None] + reach * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+        fraction = np.ones(angles.shape)  # a miss reads the full range
+        cast = (
+            self._ray_cull.meet(centre, end)
+            if self._culls(len(idx))
+            else np.ones(angles.shape, bool)
         )
-        target = origin.copy()
-        target[:, 0] += reach * np.cos(angles).ravel()
-        target[:, 1] += reach * np.sin(angles).ravel()
-        with self._timed("rays"):
-            hits = self.client.rayTestBatch(
-                origin, target, numThreads=self.num_threads, collisionFilterMask=OBSTACLE_GROUP
-            )
-        # a hit's fraction of the ray; a miss (body -1) counts as beyond the far end
-        fraction = np.array([h[2] if h[0] >= 0 else 2.0 for h in hits])
-        dist = np.clip(fraction * reach - r, 0.0, self.robot.sensor_range)
-        return dist.reshape(len(idx), -1)
+        if cast.any():
+            shift = self.offsets[idx]
+            robot, sensor = np.nonzero(cast)
+            z = np.full((len(robot), 1), self.z)
+            origin = np.hstack([centre[robot] + shift[robot], z])
+            target = np.hstack([end[robot, sensor] + shift[robot], z])
+            with self._timed("rays"):
+                hits = self.client.rayTestBatch(
+                    origin, target, numThreads=self.num_threads, collisionFilterMask=OBSTACLE_GROUP
+                )
+            # a miss (body -1) reports fraction 1.0, the far end: the full range
+            fraction[cast] = np.fromiter(map(itemgetter(2), hits), float, len(robot))
+        return np.clip(fraction * reach - r, 0.0, self.robot.sensor_range)
 
     def observe(self, idx: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Observations (n, 2 + n_sensors) float32 of copies ``idx`` (default all).

@@ -90,6 +90,67 @@ class Layout:
             best = np.minimum(best, box_distance(xy, w))
         return best
 
+    def rectangles(self, pad: float = 0.0) -> "Rectangles":
+        """Each obstacle as a rectangle that holds it (a cylinder: its square), grown by ``pad``."""
+        centre = [c.centre for c in self.cylinders] + [w.centre for w in self.walls]
+        yaw = [0.0] * len(self.cylinders) + [w.yaw for w in self.walls]
+        half = [(c.radius, c.radius) for c in self.cylinders]
+        half += [(w.length / 2, w.thickness / 2) for w in self.walls]
+        return Rectangles(
+            np.asarray(centre, dtype=np.float64).reshape(-1, 2),
+            np.asarray(yaw, dtype=np.float64),
+            np.asarray(half, dtype=np.float64).reshape(-1, 2) + pad,
+        )
+
+
+@dataclass(frozen=True)
+class Rectangles:
+    """m rotated rectangles: ``centre`` (m, 2), ``yaw`` (m,), ``half`` extents (m, 2).
+
+    The queries work on (m, n) arrays, one row per rectangle, one column per point or
+    segment (numpy is slow over a short last axis).
+    """
+
+    centre: np.ndarray
+    yaw: np.ndarray
+    half: np.ndarray
+
+    def _axes(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.cos(self.yaw)[:, None], np.sin(self.yaw)[:, None]
+
+    def _local(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points ``xy`` (n, 2) in every rectangle's frame: x and y, each (m, n)."""
+        c, s = self._axes()
+        dx, dy = xy[:, 0] - self.centre[:, :1], xy[:, 1] - self.centre[:, 1:]
+        return dx * c + dy * s, dy * c - dx * s
+
+    def hold(self, xy: np.ndarray) -> np.ndarray:
+        """Which points ``xy`` (n, 2) lie in at least one rectangle (edges included)."""
+        x, y = self._local(xy)
+        inside = (np.abs(x) <= self.half[:, :1]) & (np.abs(y) <= self.half[:, 1:])
+        return inside.any(axis=0)
+
+    def meet(self, origin: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Which segments from ``origin`` (n, 2) to ``ends`` (n, r, 2) touch a rectangle: (n, r).
+
+        The slab test in each rectangle's frame: a segment meets a rectangle when the
+        parameter intervals over which it lies within its two slabs overlap inside [0, 1].
+        """
+        n, r = ends.shape[:2]
+        x, y = (np.repeat(v, r, axis=1) for v in self._local(origin))
+        c, s = self._axes()
+        d = (ends - origin[:, None]).reshape(n * r, 2)
+        enter, leave = np.zeros_like(x), np.ones_like(x)
+        for pos, step, half in (
+            (x, d[:, 0] * c + d[:, 1] * s, self.half[:, :1]),
+            (y, d[:, 1] * c - d[:, 0] * s, self.half[:, 1:]),
+        ):
+            step[step == 0.0] = 1e-12  # parallel: within the slab all along or never
+            a, b = (-half - pos) / step, (half - pos) / step
+            np.maximum(enter, np.minimum(a, b), out=enter)
+            np.minimum(leave, np.maximum(a, b), out=leave)
+        return (enter <= leave).any(axis=0).reshape(n, r)
+
 
 def box_distance(xy: np.ndarray, wall: Wall) -> np.ndarray:
     """Signed distance from points ``xy`` (..., 2) to the rectangle of ``wall``."""

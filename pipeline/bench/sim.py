@@ -3,7 +3,8 @@
 For each K the benchmark runs random actions and then tabular Q-learning (the real
 learner, policy selection off) for about ``seconds`` each, and splits the wall time into
 PyBullet calls (placing bodies, contact queries, the ray batch) and everything else
-(our numpy and Python).
+(our numpy and Python). Q-learning runs once more with culling off (every ray cast, every
+robot queried; see :mod:`pipeline.arena.core`), and the speed-up of culling is printed.
 """
 
 import time
@@ -66,11 +67,17 @@ def run_qlearning(batch: ArenaBatch, ticks: int, rng: np.random.Generator) -> in
     return train_qlearning(batch, disc, QLearningConfig.from_dict(agent), rng).steps
 
 
+#: The measured modes: what runs, and whether the core culls.
+MODES = {"random": (run_random, True), "qlearning": (run_qlearning, True)}
+NO_CULL = "qlearning, no culling"
+MODES[NO_CULL] = (run_qlearning, False)
+
+
 def measure(arena: str, k: int, mode: str, seconds: float, num_threads: int) -> SimResult:
-    """Build a K-copy batch and time one mode (``random`` or ``qlearning``) on it."""
+    """Build a K-copy batch and time one of :data:`MODES` on it."""
     batch = make_arena_batch(arena, copies=k, num_threads=num_threads)
     rng = np.random.default_rng(0)
-    run = run_random if mode == "random" else run_qlearning
+    run, batch.core.cull = MODES[mode]
     run(batch, 5, rng)  # warm-up
     batch.core.timings = dict.fromkeys(batch.core.timings, 0.0)
     t0 = time.perf_counter()
@@ -98,6 +105,13 @@ def report(results: list[SimResult]) -> str:
             f"| {r.k} | {r.mode} | {r.steps_per_s:,.0f} | {ratio:.1f}x | "
             f"{r.pybullet_share:.0%} ({split}) | {1 - r.pybullet_share:.0%} |"
         )
+    culled = {r.k: r.steps_per_s for r in results if r.mode == "qlearning"}
+    lines.append("")
+    lines += [
+        f"culling speeds Q-learning at K={r.k} up {culled[r.k] / r.steps_per_s:.2f}x"
+        for r in results
+        if r.mode == NO_CULL and r.k in culled
+    ]
     return "\n".join(lines)
 
 
@@ -105,9 +119,9 @@ def main(arena: str, ks: list[int], seconds: float, num_threads: int) -> None:
     """Measure every K in both modes and print the table."""
     results = []
     for k in ks:
-        for mode in ("random", "qlearning"):
+        for mode in MODES:
             r = measure(arena, k, mode, seconds, num_threads)
-            print(f"  K={k:<4d} {mode:<9s} {r.steps_per_s:>9,.0f} robot-steps/s", flush=True)
+            print(f"  K={k:<4d} {mode:<21s} {r.steps_per_s:>9,.0f} robot-steps/s", flush=True)
             results.append(r)
     print(f"\narena {arena}, ray threads {num_threads} (0 = all cores)\n")
     print(report(results))
