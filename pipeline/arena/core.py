@@ -26,8 +26,6 @@ obstacles and pass through robots, so they can start at the robot centre.
 """
 
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from operator import itemgetter
 
 import numpy as np
@@ -66,6 +64,7 @@ class BatchedArena:
         self.layout, self.robot, self.copies = layout, robot, copies
         self.num_threads = num_threads
         self.client = BulletClient(connection_mode=p.DIRECT)
+        self._cid = self.client._client  # the hot paths call pybullet directly
         self.offsets = self._offsets(copies)
         self.z = robot.radius
         self._build()
@@ -133,24 +132,23 @@ class BatchedArena:
         for _ in range(30):  # settle the broadphase so that ray tests run at full speed
             c.performCollisionDetection()
 
-    @contextmanager
-    def _timed(self, kind: str) -> Iterator[None]:
-        t0 = time.perf_counter()
-        yield
+    def _spent(self, kind: str, t0: float) -> None:
         self.timings[kind] += time.perf_counter() - t0
 
     def _move_bodies(self, idx: np.ndarray, xy: np.ndarray) -> None:
-        reset = self.client.resetBasePositionAndOrientation
+        reset, cid, z = p.resetBasePositionAndOrientation, self._cid, self.z
         world = xy + self.offsets[idx]
-        with self._timed("move"):
-            for body, (x, y) in zip(self.bodies[idx].tolist(), world.tolist(), strict=True):
-                reset(body, (x, y, self.z), _IDENTITY)
+        t0 = time.perf_counter()
+        for body, (x, y) in zip(self.bodies[idx].tolist(), world.tolist(), strict=True):
+            reset(body, (x, y, z), _IDENTITY, physicsClientId=cid)
+        self._spent("move", t0)
 
     def _overlapping(self, idx: np.ndarray) -> np.ndarray:
         """Bool mask over ``idx``: which robots now overlap an obstacle (PyBullet contacts)."""
-        with self._timed("collision"):
-            self.client.performCollisionDetection()
-            contacts = self.client.getContactPoints()
+        t0 = time.perf_counter()
+        p.performCollisionDetection(physicsClientId=self._cid)
+        contacts = p.getContactPoints(physicsClientId=self._cid)
+        self._spent("collision", t0)
         hit = np.zeros(self.copies, dtype=bool)
         for contact in contacts:
             if contact[8] < 0.0:  # contactDistance < 0: penetration
@@ -217,15 +215,20 @@ class BatchedArena:
             else np.ones(angles.shape, bool)
         )
         if cast.any():
-            shift = self.offsets[idx]
             robot, sensor = np.nonzero(cast)
-            z = np.full((len(robot), 1), self.z)
-            origin = np.hstack([centre[robot] + shift[robot], z])
-            target = np.hstack([end[robot, sensor] + shift[robot], z])
-            with self._timed("rays"):
-                hits = self.client.rayTestBatch(
-                    origin, target, numThreads=self.num_threads, collisionFilterMask=OBSTACLE_GROUP
-                )
+            shift = self.offsets[idx[robot]]
+            origin, target = np.full((2, len(robot), 3), self.z)
+            origin[:, :2] = centre[robot] + shift
+            target[:, :2] = end[robot, sensor] + shift
+            t0 = time.perf_counter()
+            hits = p.rayTestBatch(
+                origin,
+                target,
+                numThreads=self.num_threads,
+                collisionFilterMask=OBSTACLE_GROUP,
+                physicsClientId=self._cid,
+            )
+            self._spent("rays", t0)
             # a miss (body -1) reports fraction 1.0, the far end: the full range
             fraction[cast] = np.fromiter(map(itemgetter(2), hits), float, len(robot))
         return np.clip(fraction * reach - r, 0.0, self.robot.sensor_range)
@@ -237,8 +240,9 @@ class BatchedArena:
             ``(obs, inside)``: observations and whether each robot is inside the boundary.
         """
         pose = self.pose if idx is None else self.pose[idx]
-        dist, angle = light_sensor(pose, self.layout.light)
-        obs = np.column_stack([dist, angle, self.proximity(idx)]).astype(np.float32)
+        obs = np.empty((len(pose), 2 + len(self._sensor_angles)), dtype=np.float32)
+        obs[:, 0], obs[:, 1] = light_sensor(pose, self.layout.light)
+        obs[:, 2:] = self.proximity(idx)
         return obs, self.layout.inside(pose[:, :2])
 
     def close(self) -> None:
