@@ -100,9 +100,9 @@ def report(results: list[SimResult]) -> str:
         split = " / ".join(
             f"{r.timings[key] / r.wall_s:.0%}" for key in ("move", "collision", "rays")
         )
-        ratio = r.steps_per_s / base[r.mode] if r.mode in base else float("nan")
+        ratio = f"{r.steps_per_s / base[r.mode]:.1f}x" if r.mode in base else "–"
         lines.append(
-            f"| {r.k} | {r.mode} | {r.steps_per_s:,.0f} | {ratio:.1f}x | "
+            f"| {r.k} | {r.mode} | {r.steps_per_s:,.0f} | {ratio} | "
             f"{r.pybullet_share:.0%} ({split}) | {1 - r.pybullet_share:.0%} |"
         )
     culled = {r.k: r.steps_per_s for r in results if r.mode == "qlearning"}
