@@ -9,10 +9,13 @@ def bench(*args):
 
 
 def test_sim_benchmark_prints_its_table():
-    proc = bench("sim", "--ks", "1,4", "--seconds", "0.2")
+    proc = bench("sim", "--ks", "1,4,32", "--seconds", "0.2")
     assert proc.returncode == 0, proc.stderr
     assert "| K | mode | robot-steps/s | x K=1 |" in proc.stdout
     assert "| 4 | qlearning |" in proc.stdout
+    assert "| 32 | qlearning, no culling |" in proc.stdout
+    assert "| 4 | qlearning, no culling |" not in proc.stdout  # too few copies to cull
+    assert "culling speeds Q-learning at K=32 up " in proc.stdout
 
 
 def test_bench_refuses_an_unknown_arena_and_bad_numbers():

@@ -4,7 +4,8 @@ For each K the benchmark runs random actions and then tabular Q-learning (the re
 learner, policy selection off) for about ``seconds`` each, and splits the wall time into
 PyBullet calls (placing bodies, contact queries, the ray batch) and everything else
 (our numpy and Python). Q-learning runs once more with culling off (every ray cast, every
-robot queried; see :mod:`pipeline.arena.core`), and the speed-up of culling is printed.
+robot queried; see :mod:`pipeline.arena.core`) for K >= ``CULL_MIN_ROBOTS``, and the
+speed-up of culling is printed.
 """
 
 import time
@@ -14,6 +15,7 @@ import numpy as np
 
 from pipeline.agents.discretise import Discretiser
 from pipeline.agents.tabular import QLearningConfig, train_qlearning
+from pipeline.arena.core import CULL_MIN_ROBOTS
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.config import load_group
 
@@ -116,10 +118,15 @@ def report(results: list[SimResult]) -> str:
 
 
 def main(arena: str, ks: list[int], seconds: float, num_threads: int) -> None:
-    """Measure every K in both modes and print the table."""
+    """Measure every K in every mode and print the table.
+
+    Below ``CULL_MIN_ROBOTS`` copies the core never culls: no second Q-learning run there.
+    """
     results = []
     for k in ks:
         for mode in MODES:
+            if mode == NO_CULL and k < CULL_MIN_ROBOTS:
+                continue
             r = measure(arena, k, mode, seconds, num_threads)
             print(f"  K={k:<4d} {mode:<21s} {r.steps_per_s:>9,.0f} robot-steps/s", flush=True)
             results.append(r)
