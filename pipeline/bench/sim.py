@@ -102,7 +102,8 @@ def report(results: list[SimResult]) -> str:
         split = " / ".join(
             f"{r.timings[key] / r.wall_s:.0%}" for key in ("move", "collision", "rays")
         )
-        ratio = f"{r.steps_per_s / base[r.mode]:.1f}x" if r.mode in base else "–"
+        mode = "qlearning" if r.mode == NO_CULL else r.mode  # the same learner at K=1
+        ratio = f"{r.steps_per_s / base[mode]:.1f}x" if mode in base else "–"
         lines.append(
             f"| {r.k} | {r.mode} | {r.steps_per_s:,.0f} | {ratio} | "
             f"{r.pybullet_share:.0%} ({split}) | {1 - r.pybullet_share:.0%} |"
