@@ -3,7 +3,8 @@
 A layout holds round obstacles (cylinders), walls (rectangles given by the two end
 points of their centre line and a thickness), the light, the start region and the
 boundary. Distances here are pure 2-D geometry (numpy), used to validate layouts and
-poses; the simulator itself uses PyBullet.
+poses, and the obstacles' rectangles (:class:`Rectangles`) tell the simulator which rays and
+contact queries cannot hit anything; the readings and contacts themselves come from PyBullet.
 """
 
 from collections.abc import Mapping
