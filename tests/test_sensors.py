@@ -14,6 +14,9 @@ import pytest
 from conftest import random_free_poses
 from geometry_oracle import cast, rectangle_corners
 
+from pipeline.arena.core import OBSTACLE_GROUP
+from pipeline.arena.episodes import make_arena_batch
+
 
 def near_a_corner(layout, point, margin=0.02):
     return any(
@@ -90,3 +93,27 @@ def test_nothing_in_range_reads_sensor_range():
     env = gym.make("urf/Open-v0").unwrapped
     obs, _ = env.reset(options={"pose": (2.0, 2.0, 0.3)})
     assert np.all(obs[2:] == np.float32(env.sensor_range))
+
+
+def test_readings_are_exactly_pybullets_ray_casts(rng):
+    """With culling on (K >= 32), every reading is PyBullet's own answer for its ray, bit for
+    bit: the ray from the robot's centre in world coordinates, miss = full range."""
+    batch = make_arena_batch("obstacles", copies=48)
+    core = batch.core
+    batch.reset(np.arange(48), batch.sample_starts(rng, 48))
+    for _ in range(60):
+        batch.step(rng.choice(3, 48, p=[0.6, 0.2, 0.2]))  # bring the robots near obstacles
+    reach = core.robot.radius + core.robot.sensor_range
+    angles = (core.pose[:, 2:3] + np.asarray(core.robot.sensor_angles)).ravel()
+    origin = np.repeat(
+        np.column_stack([core.pose[:, :2] + core.offsets, np.full(48, core.z)]), 9, 0
+    )
+    target = origin.copy()
+    target[:, 0] += reach * np.cos(angles)
+    target[:, 1] += reach * np.sin(angles)
+    hits = core.client.rayTestBatch(origin, target, collisionFilterMask=OBSTACLE_GROUP)
+    fraction = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits])
+    expected = np.clip(fraction * reach - core.robot.radius, 0.0, core.robot.sensor_range)
+    assert np.array_equal(core.proximity(), expected.reshape(48, 9))
+    assert (expected < core.robot.sensor_range).mean() > 0.1  # many rays did hit
+    batch.close()

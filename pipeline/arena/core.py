@@ -207,7 +207,8 @@ class BatchedArena:
         r, reach = self.robot.radius, self.robot.radius + self.robot.sensor_range
         centre = self.pose[idx, :2]
         angles = self.pose[idx, 2:3] + self._sensor_angles  # (n, n_sensors)
-        end = centre[:, None] + reach * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+        direction = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+        end = centre[:, None] + reach * direction
         fraction = np.ones(angles.shape)  # a miss reads the full range
         cast = (
             self._ray_cull.meet(centre, end)
@@ -216,10 +217,10 @@ class BatchedArena:
         )
         if cast.any():
             robot, sensor = np.nonzero(cast)
-            shift = self.offsets[idx[robot]]
+            # in world coordinates: the robot's centre, then the ray from there
             origin, target = np.full((2, len(robot), 3), self.z)
-            origin[:, :2] = centre[robot] + shift
-            target[:, :2] = end[robot, sensor] + shift
+            origin[:, :2] = centre[robot] + self.offsets[idx[robot]]
+            target[:, :2] = origin[:, :2] + reach * direction[robot, sensor]
             t0 = time.perf_counter()
             hits = p.rayTestBatch(
                 origin,
