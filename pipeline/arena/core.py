@@ -13,10 +13,10 @@ own rectangle) grown by ``CULL_PAD``; a ray that meets none of them is not cast 
 the full range, and a robot whose proposed centre lies outside all of them grown by its
 radius is neither moved in PyBullet nor queried for contacts (its body waits at its last
 checked pose, which touches nothing). The test costs numpy time, so it runs only for
-queries about at least ``CULL_MIN_ROBOTS`` robots at once (measured break-even: about 30;
-1.2x faster Q-learning at K=64 in ``obstacles``). The readings and motions are the same with
-culling off, bit for bit (tests/test_motion.py); only the time differs (``python -m
-pipeline.bench sim`` prints the ratio).
+queries about at least ``CULL_MIN_ROBOTS`` robots at once (measured break-even: about 30).
+Every reading is PyBullet's answer for its ray, and readings and motions are the same with
+culling off, bit for bit (tests/test_sensors.py, tests/test_motion.py); only the time
+differs (``python -m pipeline.bench sim`` prints the ratio; the README has the figures).
 
 Collision groups (see ARENA-NOTES): robots (group ``ROBOT_GROUP``) meet obstacles
 (``OBSTACLE_GROUP``) but never each other, obstacles never each other. Bullet tests a ray

@@ -69,10 +69,13 @@ def run_qlearning(batch: ArenaBatch, ticks: int, rng: np.random.Generator) -> in
     return train_qlearning(batch, disc, QLearningConfig.from_dict(agent), rng).steps
 
 
-#: The measured modes: what runs, and whether the core culls.
-MODES = {"random": (run_random, True), "qlearning": (run_qlearning, True)}
 NO_CULL = "qlearning, no culling"
-MODES[NO_CULL] = (run_qlearning, False)
+#: The measured modes: what runs, and whether the core culls.
+MODES = {
+    "random": (run_random, True),
+    "qlearning": (run_qlearning, True),
+    NO_CULL: (run_qlearning, False),
+}
 
 
 def measure(arena: str, k: int, mode: str, seconds: float, num_threads: int) -> SimResult:
