@@ -208,13 +208,10 @@ class BatchedArena:
         centre = self.pose[idx, :2]
         angles = self.pose[idx, 2:3] + self._sensor_angles  # (n, n_sensors)
         direction = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
-        end = centre[:, None] + reach * direction
         fraction = np.ones(angles.shape)  # a miss reads the full range
-        cast = (
-            self._ray_cull.meet(centre, end)
-            if self._culls(len(idx))
-            else np.ones(angles.shape, bool)
-        )
+        cast = np.ones(angles.shape, bool)
+        if self._culls(len(idx)):
+            cast = self._ray_cull.meet(centre, centre[:, None] + reach * direction)
         if cast.any():
             robot, sensor = np.nonzero(cast)
             # in world coordinates: the robot's centre, then the ray from there

@@ -9,6 +9,7 @@ contact queries cannot hit anything; the readings and contacts themselves come f
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -116,12 +117,14 @@ class Rectangles:
     yaw: np.ndarray
     half: np.ndarray
 
+    @cached_property
     def _axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """The cosine and sine of every yaw, each (m, 1): computed once, queried every tick."""
         return np.cos(self.yaw)[:, None], np.sin(self.yaw)[:, None]
 
     def _local(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Points ``xy`` (n, 2) in every rectangle's frame: x and y, each (m, n)."""
-        c, s = self._axes()
+        c, s = self._axes
         dx, dy = xy[:, 0] - self.centre[:, :1], xy[:, 1] - self.centre[:, 1:]
         return dx * c + dy * s, dy * c - dx * s
 
@@ -139,7 +142,7 @@ class Rectangles:
         """
         n, r = ends.shape[:2]
         x, y = (np.repeat(v, r, axis=1) for v in self._local(origin))
-        c, s = self._axes()
+        c, s = self._axes
         d = (ends - origin[:, None]).reshape(n * r, 2)
         enter, leave = np.zeros_like(x), np.ones_like(x)
         for pos, step, half in (
