@@ -200,6 +200,36 @@ def test_failing_job_ends_failed_and_reraises(tracking):
     assert run.data.metrics == {"train/return": 1.0}
 
 
+def test_log_pytorch_model_logs_the_callers_network(tracking, tmp_path):
+    """Only the model the caller logs: ``log_outputs`` logs none, even beside a ``q_net.pt``."""
+    import mlflow
+    import numpy as np
+    import torch
+
+    torch.manual_seed(0)
+    net = torch.nn.Linear(3, 2)
+    (tmp_path / "q_net.pt").write_bytes(b"not a network")
+    before = os.environ.get("MLFLOW_TRACKING_URI")
+    with tracked_run(tracking, {"seed": 0}) as tracker:
+        tracker.log_outputs(tmp_path)
+        tracker.log_pytorch_model(net, "tiny", np.zeros((2, 3), dtype=np.float32))
+    assert os.environ.get("MLFLOW_TRACKING_URI") == before  # the fluent API's URI is undone
+    run = client(tracking["uri"]).get_run(tracker.run_id)
+    assert run.info.status == "FINISHED"
+    mlflow.set_tracking_uri(tracking["uri"])
+    try:
+        models = mlflow.search_logged_models(
+            experiment_ids=[run.info.experiment_id], output_format="list"
+        )
+        (model,) = models
+        assert model.name == "tiny" and model.source_run_id == tracker.run_id
+        loaded = mlflow.pytorch.load_model(model.model_uri)
+    finally:
+        mlflow.set_tracking_uri(None)  # it also set MLFLOW_TRACKING_URI for this process
+    x = torch.rand(4, 3)
+    assert torch.equal(loaded(x), net(x))
+
+
 def parents(c, exp_id, sweep_id):
     return c.search_runs(
         [exp_id], filter_string=f"tags.sweep_id = '{sweep_id}' and tags.is_parent = 'true'"

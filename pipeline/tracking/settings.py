@@ -1,0 +1,107 @@
+"""The ``tracking`` config group: its settings, the URI checks and the server health probe."""
+
+from __future__ import annotations
+
+import os
+import urllib.error
+import urllib.request
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlsplit
+
+#: URI schemes a job may log to: a local SQLite file or an MLflow tracking server.
+SCHEMES = ("sqlite", "http", "https")
+#: Seconds the start-up check waits for a tracking server's ``/health``.
+CHECK_TIMEOUT_S = 3.0
+#: Defaults for MLflow's HTTP client (the user's environment wins). MLflow's own defaults
+#: (7 retries, backoff factor 2, 120 s timeout) turn a server that dies mid-job into
+#: minutes of waiting; these give up after about 10 s of connection errors.
+HTTP_ENV_DEFAULTS = {
+    "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "3",
+    "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",
+    "MLFLOW_HTTP_REQUEST_TIMEOUT": "60",
+}
+
+_FIX = (
+    "start it (mlflow server --backend-store-uri sqlite:///mlflow.db --host 127.0.0.1 "
+    "--port 5000) or log to a local file with tracking=local (or not at all: tracking=off)"
+)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The ``tracking`` config group, validated."""
+
+    enabled: bool
+    uri: str
+    experiment: str
+    sweep_id: str | None
+
+    @classmethod
+    def from_mapping(cls, tracking: Mapping[str, Any]) -> Settings:
+        """Read ``enabled``, ``uri``, ``experiment`` and ``sweep_id`` (config or dict)."""
+        enabled = bool(tracking.get("enabled", False))
+        uri = str(tracking.get("uri") or "")
+        experiment = str(tracking.get("experiment") or "")
+        sweep_id = tracking.get("sweep_id")
+        return cls(enabled, uri, experiment, None if sweep_id is None else str(sweep_id))
+
+
+def _sqlite_path(uri: str) -> Path:
+    """The database file of a ``sqlite:///PATH`` URI (relative paths: from the cwd)."""
+    return Path(os.path.abspath(uri[len("sqlite:///") :]))
+
+
+def check_tracking(tracking: Mapping[str, Any]) -> None:
+    """Fail fast, before any work, if runs cannot be logged where ``tracking`` says.
+
+    Checks the URI scheme, that a SQLite file's directory exists, and that a tracking
+    server answers ``GET <uri>/health`` within :data:`CHECK_TIMEOUT_S`. Does nothing when
+    tracking is off. Does not import MLflow.
+
+    Raises:
+        ValueError: one line naming the URI and the fix.
+
+    """
+    s = Settings.from_mapping(tracking)
+    if not s.enabled:
+        return
+    if not s.experiment:
+        raise ValueError("tracking.experiment is empty: name the MLflow experiment to log to")
+    if s.sweep_id is not None and ("'" in s.sweep_id or not s.sweep_id.strip()):
+        raise ValueError(f"tracking.sweep_id {s.sweep_id!r}: must be non-empty, without quotes")
+    scheme = urlsplit(s.uri).scheme
+    if scheme not in SCHEMES:
+        raise ValueError(
+            f"tracking.uri {s.uri!r}: unsupported scheme {scheme!r}; use sqlite:///PATH.db "
+            "(tracking=local), http(s)://HOST:PORT of an mlflow server, or tracking=off"
+        )
+    if scheme == "sqlite":
+        if not s.uri.startswith("sqlite:///") or not s.uri[len("sqlite:///") :]:
+            raise ValueError(f"tracking.uri {s.uri!r}: write a file path, e.g. sqlite:///mlflow.db")
+        folder = _sqlite_path(s.uri).parent
+        if not folder.is_dir():
+            raise ValueError(
+                f"tracking.uri {s.uri!r}: directory {folder} does not exist; create it or "
+                "point tracking.uri elsewhere"
+            )
+        return
+    url = f"{s.uri.rstrip('/')}/health"
+    try:
+        with urllib.request.urlopen(url, timeout=CHECK_TIMEOUT_S) as response:
+            response.read(64)
+    except urllib.error.HTTPError as e:
+        raise ValueError(
+            f"tracking server {s.uri} answers GET /health with HTTP {e.code} (is it an MLflow "
+            f"server?): {_FIX}"
+        ) from None
+    except (OSError, ValueError) as e:  # URLError, refused, timeout, bad host
+        reason = getattr(e, "reason", e)
+        raise ValueError(f"tracking server {s.uri} is not reachable ({reason}): {_FIX}") from None
+
+
+def _limit_http_retries() -> None:
+    for key, value in HTTP_ENV_DEFAULTS.items():
+        os.environ.setdefault(key, value)
