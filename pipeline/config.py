@@ -5,6 +5,7 @@ from typing import Any
 
 import yaml
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 #: The project's Hydra config tree (``conf/`` at the repository root).
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
@@ -39,3 +40,22 @@ def load_group(group: str, name: str) -> dict[str, Any]:
 def container(node: Any) -> Any:
     """A resolved plain-Python copy of a config node."""
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+
+
+def structured(schema: type, node: Any, prefix: str = "agent") -> Any:
+    """``node`` (a mapping or config node) validated against the dataclass ``schema``.
+
+    Types and keys are checked by OmegaConf, value ranges by the dataclass's
+    ``__post_init__``; the result is an instance of ``schema``.
+
+    Raises:
+        ValueError: naming the key (``<prefix>.<key>``).
+
+    """
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(schema), container(node))
+        return OmegaConf.to_object(merged)
+    except OmegaConfBaseException as e:
+        key = getattr(e, "full_key", None)
+        where = f"{prefix}.{key}" if key else prefix
+        raise ValueError(f"{where}: {str(e).splitlines()[0]}") from None

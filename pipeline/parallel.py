@@ -1,144 +1,23 @@
-"""Ray workers that own arenas, and tabular Q-learning fed by them.
+"""Ray in one place: the session of a job, CPU reservation, reachability, worker actors.
 
-Scheme (tabular): each of the W :class:`ArenaWorker` actors owns one PyBullet client with
-K arena copies. A round: the learner ``ray.put``s the Q-table once; every worker acts
-epsilon-greedily on it for ``round_ticks`` ticks and sends back its transitions (state
-indices, actions, rewards, successors, terminal flags); the learner applies them tick by
-tick, the W*K transitions of one tick in one averaged update (:func:`learn`). Only the
-acting policy is stale (by at most one round); the updates are the single-process ones
-over W*K copies.
-
-A worker that dies is restarted by Ray (``max_restarts``) and its round is collected
-again, so the job keeps its full step budget; a worker that cannot be restarted, or a
-round that takes longer than ``round_timeout_s``, fails the job with a clear message.
+Every Ray worker of the project (the tabular agent's arena workers, the DQN's collection
+workers) is started by :func:`start_actors`: W actors of one class, their CPUs reserved
+together in one placement group (so the jobs of a sweep never deadlock a small cluster),
+stopped by :func:`stop_actors`. :func:`ray_session` connects a job to a local Ray or to a
+cluster (``parallel.address``), failing fast when nothing listens there.
 """
 
 import logging
 import socket
-import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
-import numpy as np
 import ray
-from ray.exceptions import ActorDiedError, ActorUnavailableError
 from ray.util.placement_group import PlacementGroup, placement_group, remove_placement_group
 from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
 
-from pipeline.agents.discretise import Discretiser
-from pipeline.agents.tabular import Collector, Rollout
-from pipeline.arena.episodes import make_arena_batch
-
 log = logging.getLogger(__name__)
-
-
-class ArenaWorker:
-    """A Ray actor: one PyBullet client with K copies and a :class:`Collector` on it."""
-
-    def __init__(
-        self,
-        arena: Mapping[str, Any],
-        robot: Mapping[str, Any],
-        rf: Mapping[str, Any],
-        disc: Mapping[str, Any],
-        seed: int,
-        index: int,
-        num_threads: int,
-    ):
-        batch = make_arena_batch(arena, robot=robot, rf=rf, num_threads=num_threads)
-        self.collector = Collector(
-            batch, Discretiser.from_dict(disc), np.random.default_rng([seed, index])
-        )
-
-    def collect(self, q: np.ndarray, epsilon: float, ticks: int) -> Rollout:
-        """One round of experience on the Q-table ``q``."""
-        return self.collector.collect(q, epsilon, ticks)
-
-    def node_id(self) -> str:
-        """The Ray node this worker runs on."""
-        return ray.get_runtime_context().get_node_id()
-
-
-class RayPool:
-    """W Ray arena workers; quacks like :class:`pipeline.agents.tabular.LocalPool`."""
-
-    def __init__(
-        self,
-        arena: Mapping[str, Any],
-        robot: Mapping[str, Any],
-        rf: Mapping[str, Any],
-        disc: Discretiser,
-        seed: int,
-        parallel: Mapping[str, Any],
-    ):
-        self.max_restarts = int(parallel["max_restarts"])
-        self.timeout_s = float(parallel["round_timeout_s"])
-        self.restarts = 0
-        workers, cpus = int(parallel["workers"]), float(parallel["cpus_per_worker"])
-        self.group = reserve(workers, cpus)
-        self.actors = [
-            ray.remote(ArenaWorker)
-            .options(
-                num_cpus=cpus,
-                max_restarts=self.max_restarts,
-                max_task_retries=0,
-                scheduling_strategy=PlacementGroupSchedulingStrategy(self.group, i),
-            )
-            .remote(arena, robot, rf, disc.to_dict(), seed, i, int(parallel["ray_threads"]))
-            for i in range(workers)
-        ]
-        self.copies = len(self.actors) * int(arena["copies"])
-
-    def node_ids(self) -> list[str]:
-        """Where each worker runs."""
-        return ray.get([a.node_id.remote() for a in self.actors], timeout=self.timeout_s)
-
-    def collect(self, q: np.ndarray, epsilon: float, ticks: int) -> list[Rollout]:
-        """One round from every worker, re-collecting the rounds of workers that died."""
-        q_ref = ray.put(q)
-        pending = {a.collect.remote(q_ref, epsilon, ticks): i for i, a in enumerate(self.actors)}
-        results: list[Rollout | None] = [None] * len(self.actors)
-        restarting: set[int] = set()
-        while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1, timeout=self.timeout_s)
-            if not ready:
-                raise RuntimeError(
-                    f"no Ray arena worker answered within {self.timeout_s:.0f} s "
-                    "(parallel.round_timeout_s); is the cluster overloaded?"
-                )
-            i = pending.pop(ready[0])
-            try:
-                results[i] = ray.get(ready[0])
-            except ActorDiedError as e:  # Ray gave up: no restarts left, or killed for good
-                raise RuntimeError(
-                    f"Ray arena worker {i} died and could not be recovered "
-                    f"(parallel.max_restarts={self.max_restarts}): {str(e).splitlines()[0]}"
-                ) from None
-            except ActorUnavailableError:  # died and being restarted by Ray
-                if i not in restarting:
-                    restarting.add(i)
-                    self.restarts += 1
-                    log.warning(
-                        "Ray arena worker %d died; Ray restarts it and its round is "
-                        "collected again (%d restarts so far)",
-                        i,
-                        self.restarts,
-                    )
-                time.sleep(0.5)
-                pending[self.actors[i].collect.remote(q_ref, epsilon, ticks)] = i
-            else:
-                restarting.discard(i)
-        return results  # type: ignore[return-value]
-
-    def after_validation(self) -> None:
-        """Validation runs in the learner's own batch: nothing to do here."""
-
-    def close(self) -> None:
-        """Stop the workers and give their CPUs back."""
-        for a in self.actors:
-            ray.kill(a)
-        remove_placement_group(self.group)
 
 
 def reserve(workers: int, cpus: float) -> PlacementGroup:
@@ -159,6 +38,34 @@ def reserve(workers: int, cpus: float) -> PlacementGroup:
         log.info("waiting for %g free Ray CPUs for %d arena workers", workers * cpus, workers)
         ray.get(group.ready())
     return group
+
+
+def start_actors(
+    cls: type, args: Callable[[int], tuple], workers: int, cpus: float, **options: Any
+) -> tuple[PlacementGroup, list[Any]]:
+    """W Ray actors of ``cls`` (actor ``i`` built from ``args(i)``), CPUs reserved at once.
+
+    ``options`` go to ``.options()`` of each actor (e.g. ``max_restarts``).
+    """
+    group = reserve(workers, cpus)
+    actors = [
+        ray.remote(cls)
+        .options(
+            num_cpus=cpus,
+            scheduling_strategy=PlacementGroupSchedulingStrategy(group, i),
+            **options,
+        )
+        .remote(*args(i))
+        for i in range(workers)
+    ]
+    return group, actors
+
+
+def stop_actors(group: PlacementGroup, actors: list[Any]) -> None:
+    """Stop the actors of :func:`start_actors` and give their CPUs back."""
+    for a in actors:
+        ray.kill(a)
+    remove_placement_group(group)
 
 
 def check_reachable(address: str, timeout_s: float = 3.0) -> None:

@@ -2,13 +2,13 @@
 
 A wrong type or an unknown key fails at start-up with Hydra's message naming the key;
 value ranges (a negative learning rate, an empty budget) are checked by the components'
-own constructors (:class:`~pipeline.agents.tabular.QLearningConfig`,
-:class:`~pipeline.rewards.UniversalRF`, :func:`~pipeline.arena.layout.validate_layout`,
-...), which the train stage builds before Ray or MLflow start.
+own constructors (the agents' config dataclasses, :class:`~pipeline.rewards.UniversalRF`,
+:func:`~pipeline.arena.layout.validate_layout`, ...), which the train stage builds before
+Ray or MLflow start.
 
 Imported for its side effect: :func:`register` stores the schemas in Hydra's ConfigStore
-(``config_schema`` for the primary config, ``agent/qlearning_schema`` and
-``agent/dqn_schema`` for the agents).
+(``config_schema`` for the primary config, ``agent/<name>_schema`` for each built-in agent:
+its own config dataclass, declared once in its package).
 """
 
 from dataclasses import dataclass, field
@@ -16,6 +16,8 @@ from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
+
+from pipeline.agents import registry
 
 
 @dataclass
@@ -86,101 +88,6 @@ class RFSchema:
 
 
 @dataclass
-class QLearningSchema:
-    """``conf/agent/qlearning.yaml``."""
-
-    name: str = "qlearning"
-    total_steps: int = MISSING
-    gamma: float = MISSING
-    alpha_start: float = MISSING
-    alpha_end: float = MISSING
-    epsilon_start: float = MISSING
-    epsilon_end: float = MISSING
-    q_init: float = 0.0
-    dist_edges: list[float] = MISSING
-    angle_bins: int = MISSING
-    near: float = MISSING
-    log_every_steps: int = MISSING
-    progress_every_s: float = MISSING
-    select_every_steps: int = MISSING
-    select_episodes: int = MISSING
-
-
-@dataclass
-class DQNNetworkSchema:
-    """``agent.network`` of ``conf/agent/dqn.yaml``."""
-
-    hidden: list[int] = MISSING
-
-
-@dataclass
-class DQNBufferSchema:
-    """``agent.buffer``: the replay buffer."""
-
-    size: int = MISSING
-    batch_size: int = MISSING
-    warmup_frames: int = MISSING
-
-
-@dataclass
-class DQNLossSchema:
-    """``agent.loss``: DQNLoss and the target-net update."""
-
-    double_dqn: bool = True
-    loss_function: str = "smooth_l1"
-    reward_scale: float = 1.0
-    target_tau: float = MISSING
-    n_steps: int = 1
-
-
-@dataclass
-class DQNOptimSchema:
-    """``agent.optim``: Adam."""
-
-    lr: float = MISSING
-    max_grad_norm: float = MISSING
-
-
-@dataclass
-class DQNCollectorSchema:
-    """``agent.collector``: experience collection and the epsilon schedule."""
-
-    ticks_per_batch: int = MISSING
-    frames_per_grad_step: int = MISSING
-    epsilon_start: float = MISSING
-    epsilon_end: float = MISSING
-    epsilon_frames: int = MISSING
-
-
-@dataclass
-class DQNCheckpointSchema:
-    """``agent.checkpoint``."""
-
-    every_steps: int = MISSING
-    replay: bool = True
-
-
-@dataclass
-class DQNSchema:
-    """``conf/agent/dqn.yaml``."""
-
-    name: str = "dqn"
-    total_steps: int = MISSING
-    gamma: float = MISSING
-    torch_threads: int = 1
-    network: DQNNetworkSchema = MISSING
-    buffer: DQNBufferSchema = MISSING
-    loss: DQNLossSchema = MISSING
-    optim: DQNOptimSchema = MISSING
-    collector: DQNCollectorSchema = MISSING
-    checkpoint: DQNCheckpointSchema = MISSING
-    log_every_steps: int = MISSING
-    progress_every_s: float = MISSING
-    select_every_steps: int = MISSING
-    select_episodes: int = MISSING
-
-
-@dataclass
 class ParallelSchema:
     """``conf/parallel/*.yaml``: Ray arena workers."""
 
@@ -233,8 +140,8 @@ def register() -> None:
     """Store the schemas in Hydra's ConfigStore (idempotent)."""
     cs = ConfigStore.instance()
     cs.store(name="config_schema", node=ConfigSchema)
-    cs.store(group="agent", name="qlearning_schema", node=QLearningSchema)
-    cs.store(group="agent", name="dqn_schema", node=DQNSchema)
+    for name, schema in registry.schemas().items():
+        cs.store(group="agent", name=f"{name}_schema", node=schema)
 
 
 register()

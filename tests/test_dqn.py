@@ -15,9 +15,9 @@ from tensordict import TensorDict
 from test_train_stage import cli
 from torchrl.envs.utils import check_env_specs
 
-from pipeline.agents.dqn import NStep, load_dqn_policy
-from pipeline.agents.evaluate import evaluate
+from pipeline.agents.dqn.parts import NStep, load_dqn_policy
 from pipeline.arena.episodes import make_arena_batch
+from pipeline.arena.evaluate import evaluate
 from pipeline.arena.torchrl_env import ArenaTorchEnv
 from pipeline.stages.train import build, eval_starts, run
 

@@ -5,10 +5,14 @@ import pytest
 import scipy.sparse as sp
 
 from pipeline.mdp import (
+    EXIT_VALUE,
+    PAPER,
+    RULES,
     FiniteMDP,
     agreement,
     disjoint_union,
     estimate_mdp,
+    exit_rule,
     expected_reward,
     q_values,
     skill_mdp,
@@ -190,7 +194,7 @@ def test_disjoint_union_keeps_the_q_values_of_each_part():
 
 def test_skill_mdp_keeps_skill_states_in_order_and_puts_tau_last():
     mdp = five_state_mdp()
-    m_skill = skill_mdp(mdp, SKILL, q_values(mdp, tol=TOL), "paper")
+    m_skill = skill_mdp(mdp, SKILL, q_values(mdp, tol=TOL), PAPER)
     # M' states: 0 <- 1, 1 <- 3, 2 <- 4 (neutral terminal), 3 = tau.
     assert m_skill.n_states == 4 and m_skill.n_actions == 2
     np.testing.assert_array_equal(m_skill.terminal, [False, False, True, True])
@@ -202,14 +206,14 @@ def test_skill_mdp_keeps_skill_states_in_order_and_puts_tau_last():
 
 def test_skill_mdp_sums_the_probabilities_of_all_outside_successors_into_tau():
     mdp = dense_mdp({(0, 0): {0: 0.2, 1: 0.3, 2: 0.5}}, {}, 3, 1)
-    m_skill = skill_mdp(mdp, np.array([True, False, False]), np.zeros((3, 1)), "paper")
+    m_skill = skill_mdp(mdp, np.array([True, False, False]), np.zeros((3, 1)), PAPER)
     np.testing.assert_allclose(m_skill.P[0, 0], [0.2, 0.8])
 
 
 def test_paper_rule_pays_q_on_the_exit_transition_and_0_elsewhere():
     mdp = five_state_mdp()
     q = q_values(mdp, tol=TOL)
-    m_skill = skill_mdp(mdp, SKILL, q, "paper")
+    m_skill = skill_mdp(mdp, SKILL, q, PAPER)
     expected_exit = [[0.0, q[1, 1]], [0.0, q[3, 1]], [0.0, 0.0]]  # (1, a0), (3, a0) stay in
     np.testing.assert_allclose(m_skill.R[:3, :, 3], expected_exit)
     assert np.all(m_skill.R[:, :, :3] == 0) and np.all(m_skill.R[3] == 0)
@@ -217,7 +221,7 @@ def test_paper_rule_pays_q_on_the_exit_transition_and_0_elsewhere():
 
 def test_exit_value_rule_pays_the_mean_continuation_value_of_the_outside_successors():
     mdp = five_state_mdp()
-    m_skill = skill_mdp(mdp, SKILL, q_values(mdp, tol=TOL), "exit_value")
+    m_skill = skill_mdp(mdp, SKILL, q_values(mdp, tol=TOL), EXIT_VALUE)
     # (1, a1): 0.25 -> 0 (r 0, V 10), 0.75 -> terminal 2 (r 10, V 0): (0.25*9 + 0.75*10) / 1.
     # (3, a1): -> 0 with r -1: -1 + 0.9 * 10 = 8.
     np.testing.assert_allclose(m_skill.R[:2, 1, 3], [0.25 * 9.0 + 0.75 * 10.0, 8.0])
@@ -226,7 +230,7 @@ def test_exit_value_rule_pays_the_mean_continuation_value_of_the_outside_success
 def test_skill_mdp_keeps_the_form_of_its_input():
     mdp = five_state_mdp()
     q = q_values(mdp, tol=TOL)
-    for rule in ("paper", "exit_value"):
+    for rule in RULES:
         dense, sparse = skill_mdp(mdp, SKILL, q, rule), skill_mdp(to_sparse(mdp), SKILL, q, rule)
         assert not dense.is_sparse and sparse.is_sparse
         np.testing.assert_allclose(to_dense(sparse).P, dense.P)
@@ -237,23 +241,28 @@ def test_skill_mdp_keeps_the_form_of_its_input():
 def test_skill_mdp_rejects_reward_inside_the_skill_naming_the_transition():
     mdp = dense_mdp({(3, 1): {1: 0.5, 4: 0.5}}, {(3, 1, 4): 2.0, (3, 1, 1): 0.0}, 5, 2)
     with pytest.raises(ValueError, match=r"precondition.*R\[3, 1, 4\] = 2.0"):
-        skill_mdp(mdp, SKILL, np.zeros((5, 2)), "paper")
+        skill_mdp(mdp, SKILL, np.zeros((5, 2)), PAPER)
 
 
 def test_skill_mdp_ignores_rewards_of_impossible_or_terminal_transitions():
     mdp = dense_mdp({(1, 0): {3: 1.0}, (4, 0): {3: 1.0}}, {(1, 0, 4): 5.0, (4, 0, 3): 5.0}, 5, 1,
                     terminal=(4,))  # fmt: skip
-    skill_mdp(mdp, SKILL, np.zeros((5, 1)), "paper")  # P(1,0,4) = 0 and 4 is terminal
+    skill_mdp(mdp, SKILL, np.zeros((5, 1)), PAPER)  # P(1,0,4) = 0 and 4 is terminal
+
+
+def test_an_unknown_rule_name_is_refused_where_it_enters():
+    with pytest.raises(ValueError, match="rule must be one of paper, exit_value, got 'eq3'"):
+        exit_rule("eq3")
+    assert exit_rule("paper") is PAPER and exit_rule(EXIT_VALUE) is EXIT_VALUE
 
 
 @pytest.mark.parametrize(
     ("skill", "q", "rule", "message"),
     [
-        (SKILL, np.zeros((5, 2)), "eq3", "rule must be one of"),
-        (SKILL.astype(int), np.zeros((5, 2)), "paper", "skill must be a bool array"),
-        (SKILL[:4], np.zeros((5, 2)), "paper", r"shape \(5,\)"),
-        (np.zeros(5, dtype=bool), np.zeros((5, 2)), "paper", "skill selects no state"),
-        (SKILL, np.zeros((5, 3)), "paper", r"q must be a finite array of shape \(5, 2\)"),
+        (SKILL.astype(int), np.zeros((5, 2)), PAPER, "skill must be a bool array"),
+        (SKILL[:4], np.zeros((5, 2)), PAPER, r"shape \(5,\)"),
+        (np.zeros(5, dtype=bool), np.zeros((5, 2)), PAPER, "skill selects no state"),
+        (SKILL, np.zeros((5, 3)), PAPER, r"q must be a finite array of shape \(5, 2\)"),
     ],
 )
 def test_skill_mdp_rejects_bad_arguments(skill, q, rule, message):

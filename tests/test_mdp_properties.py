@@ -10,6 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pipeline.mdp import (
+    EXIT_VALUE,
+    PAPER,
+    RULES,
+    ExitRule,
     FiniteMDP,
     agreement,
     disjoint_union,
@@ -40,7 +44,7 @@ def skill_problems(draw: st.DrawFn, family: str) -> SkillProblem:
     )
 
 
-def solve_on_skill(problem: SkillProblem, rule: str) -> tuple[np.ndarray, np.ndarray]:
+def solve_on_skill(problem: SkillProblem, rule: ExitRule) -> tuple[np.ndarray, np.ndarray]:
     """``(Q_M, Q_M')`` on the skill states, rows aligned."""
     q = q_values(problem.mdp, tol=TOL)
     q_skill = q_values(skill_mdp(problem.mdp, problem.skill, q, rule), tol=TOL)
@@ -55,7 +59,7 @@ def agrees_everywhere(q_m: np.ndarray, q_skill: np.ndarray) -> bool:
 
 
 @EXAMPLES
-@given(skill_problems("deterministic"), st.sampled_from(["paper", "exit_value"]))
+@given(skill_problems("deterministic"), st.sampled_from(RULES))
 def test_deterministic_mdps_keep_the_greedy_policy_and_q_on_the_skill_under_both_rules(
     problem, rule
 ):
@@ -67,7 +71,7 @@ def test_deterministic_mdps_keep_the_greedy_policy_and_q_on_the_skill_under_both
 @EXAMPLES
 @given(skill_problems("stochastic"))
 def test_stochastic_mdps_keep_the_greedy_policy_and_q_on_the_skill_under_exit_value(problem):
-    q_m, q_skill = solve_on_skill(problem, "exit_value")
+    q_m, q_skill = solve_on_skill(problem, EXIT_VALUE)
     assert agrees_everywhere(q_m, q_skill)
     np.testing.assert_allclose(q_skill, q_m, rtol=0, atol=1e-8)
 
@@ -88,13 +92,13 @@ def test_paper_rule_changes_the_greedy_action_in_a_stochastic_example():
     mdp = FiniteMDP(P=P, R=R, gamma=0.9, terminal=np.array([False, True, True]))
     skill = np.array([True, False, False])
 
-    q_m, q_paper = solve_on_skill(SkillProblem(mdp, skill), "paper")
+    q_m, q_paper = solve_on_skill(SkillProblem(mdp, skill), PAPER)
     np.testing.assert_allclose(q_m, [[10 / 0.19, 40.0]])
     np.testing.assert_allclose(q_paper, [[0.1 * 10 / 0.19 + 0.81 * 40.0, 40.0]])
     assert np.argmax(q_m[0]) == 0 and np.argmax(q_paper[0]) == 1
     assert agreement(q_m, q_paper, np.array([0])) == 0.0
 
-    _, q_exit = solve_on_skill(SkillProblem(mdp, skill), "exit_value")
+    _, q_exit = solve_on_skill(SkillProblem(mdp, skill), EXIT_VALUE)
     np.testing.assert_allclose(q_exit, q_m)
 
 
@@ -113,7 +117,7 @@ def test_q_values_satisfy_the_bellman_optimality_equation(problem):
 
 
 @EXAMPLES
-@given(skill_problems("stochastic"), st.sampled_from(["paper", "exit_value"]))
+@given(skill_problems("stochastic"), st.sampled_from(RULES))
 def test_dense_and_sparse_forms_give_the_same_results(problem, rule):
     dense, sparse = to_dense(problem.mdp), to_sparse(problem.mdp)
     q_dense, q_sparse = q_values(dense, tol=TOL), q_values(sparse, tol=TOL)

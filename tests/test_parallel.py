@@ -9,12 +9,12 @@ import pytest
 import ray
 from conftest import config_group
 
-from pipeline.agents.discretise import Discretiser
-from pipeline.agents.evaluate import evaluate
 from pipeline.agents.tabular import QLearningConfig, Selector, greedy_policy, learn
+from pipeline.agents.tabular.ray_pool import RayPool
+from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
+from pipeline.arena.evaluate import evaluate
 from pipeline.config import load_group
-from pipeline.parallel import RayPool
 
 pytestmark = pytest.mark.slow
 

@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
-from pipeline.agents.discretise import Discretiser
-from pipeline.agents.evaluate import evaluate
-from pipeline.agents.qlearning import epsilon_greedy, greedy, linear_schedule, q_update
 from pipeline.agents.tabular import QLearningConfig, greedy_policy, train_qlearning
+from pipeline.agents.tabular.qlearning import epsilon_greedy, greedy, linear_schedule, q_update
+from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
+from pipeline.arena.evaluate import evaluate
 from pipeline.config import load_group
 
 DISC = Discretiser((0.5, 1.0, 2.0, 3.0), 8, 0.3, 9)

@@ -8,10 +8,10 @@ import ray
 from conftest import config_group
 from ray.cluster_utils import Cluster
 
-from pipeline.agents.discretise import Discretiser
 from pipeline.agents.tabular import QLearningConfig, Selector, learn
+from pipeline.agents.tabular.ray_pool import RayPool
+from pipeline.arena.discretise import Discretiser
 from pipeline.config import load_group
-from pipeline.parallel import RayPool
 
 pytestmark = pytest.mark.slow
 

@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from pipeline.agents.discretise import Discretiser
 from pipeline.agents.tabular import greedy_policy
+from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.config import load_group
+from pipeline.mdp.rules import EXIT_VALUE, PAPER, RULE_NAMES, RULES
 from pipeline.skills import RecordingBatch, Skill, SkillEnv, SkillRF, skill_states
 from pipeline.skills.experience import behaviour_policy, record_rollouts
 from pipeline.skills.rf import TabularExits
@@ -73,17 +74,15 @@ def test_skill_rf_rules_and_exit_table(rng):
     s, a = np.array([1, 1, 1, 2]), np.array([0, 0, 0, 2])
     s_next, r = np.array([0, 4, 0, 0]), np.array([0.0, 0.0, 0.0, 100.0])
     term = np.array([False, False, False, True])
-    assert np.allclose(rf.reward("paper", s, a, r, s_next, term), q[s, a])
+    assert np.allclose(PAPER.pay(rf, s, a, r, s_next, term), q[s, a])
     want = np.array([GAMMA * q[0].max(), GAMMA * q[4].max(), GAMMA * q[0].max(), 100.0])
-    assert np.allclose(rf.reward("exit_value", s, a, r, s_next, term), want)
-    mean, count = rf.exit_table("exit_value", s, a, r, s_next, term)
+    assert np.allclose(EXIT_VALUE.pay(rf, s, a, r, s_next, term), want)
+    mean, count = rf.exit_table(EXIT_VALUE, s, a, r, s_next, term)
     assert count[1, 0] == 3 and count[2, 2] == 1 and count.sum() == 4
     assert mean[1, 0] == pytest.approx(want[:3].mean()) and np.isnan(mean[0, 0])
     assert np.array_equal(
         rf.leaves(np.array([0, 1, 1]), np.array([False, False, True])), [True, False, True]
     )
-    with pytest.raises(ValueError, match="rule must be one of"):
-        rf.reward("eq4", s, a, r, s_next, term)
 
 
 # Hand-placed poses (see conf/arena/*.yaml): the wall of wall_hole has its lower face at
@@ -99,7 +98,7 @@ LEAVE = (2.5, 1.593, DOWN)  # reading 0.280; after one step 0.333: the skill is 
 LIGHT = (2.0, 3.26, UP)  # light at 0.24; after one step 0.19: reached (terminal in M)
 
 
-@pytest.fixture(params=["paper", "exit_value"])
+@pytest.fixture(params=RULES, ids=RULE_NAMES)
 def rule(request):
     return request.param
 
@@ -120,9 +119,9 @@ def net_exits(seed=0, scale=0.01):
     """R' of a random Q-network (a DQN's); and its Q-values of raw observations in eq. 1 units."""
     import torch
 
-    from pipeline.agents.dqn import make_qnet
+    from pipeline.agents.dqn.exits import NetSkillRF
+    from pipeline.agents.dqn.parts import make_qnet
     from pipeline.arena.torchrl_env import ObsTransform
-    from pipeline.skills.neural import NetSkillRF
 
     torch.manual_seed(seed)
     net = make_qnet(11, 3, (16,)).eval()
@@ -145,7 +144,7 @@ def make_env(arena, rule, poses, kind="tabular"):
 
 def exit_reward_of(rule, q, obs, a, r, obs_next, terminated):
     """The rules on raw observations: eq. 3 pays Q_M(o, a), exit_value r + gamma V_M(o')."""
-    if rule == "paper":
+    if rule is PAPER:
         return q(obs[None])[0, a]
     return r + (0.0 if terminated else GAMMA * q(obs_next[None])[0].max())
 
@@ -180,24 +179,24 @@ def test_skill_env_reaching_the_light_is_an_exit(rule, kind):
         assert out.terminated[0] and out.reached[0]
         want = exit_reward_of(rule, q, obs[0], 0, 100.0, out.obs[0], True)
         assert out.reward[0] == pytest.approx(want, rel=1e-5)
-        assert rule == "paper" or want == 100.0
+        assert rule is PAPER or want == 100.0
     finally:
         env.close()
 
 
 def test_skill_env_refuses_starts_outside_the_skill():
-    env, _ = make_env("wall_hole", "paper", [STAY])
+    env, _ = make_env("wall_hole", PAPER, [STAY])
     try:
         with pytest.raises(ValueError, match=r"pose \(2\.500, 0\.500, -1\.571\) is not in S_skill"):
             env.reset(np.array([0]), np.array([[2.5, 0.5, DOWN]]))
     finally:
         env.close()
     with pytest.raises(ValueError, match="no start pose lies in the skill"):
-        make_env("wall_hole", "paper", [(2.5, 0.5, DOWN)])
+        make_env("wall_hole", PAPER, [(2.5, 0.5, DOWN)])
 
 
 def test_skill_env_samples_only_its_pool():
-    env, _ = make_env("wall_hole", "paper", [STAY, LEAVE])
+    env, _ = make_env("wall_hole", PAPER, [STAY, LEAVE])
     try:
         starts = env.sample_starts(np.random.default_rng(0), 50)
         assert {tuple(p) for p in starts} <= {STAY, LEAVE}

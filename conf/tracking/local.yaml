@@ -1,4 +1,4 @@
-# MLflow tracking (pipeline/tracking.py, docs/tracking.md): one run per training job.
+# MLflow tracking (pipeline/tracking/, docs/tracking.md): one run per training job.
 # Default: a SQLite file in the directory you run from (the repository root), artefacts
 # beside it in mlruns/; nothing to start. A server instead: tracking.uri=http://127.0.0.1:5000
 enabled: true

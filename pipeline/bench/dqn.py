@@ -20,8 +20,9 @@ import numpy as np
 import ray
 import torch
 
-from pipeline.agents.dqn import DQNConfig, make_learner
-from pipeline.agents.dqn_train import (
+from pipeline.agents.common import Curve
+from pipeline.agents.dqn.config import DQNConfig
+from pipeline.agents.dqn.loop import (
     KEYS,
     LocalSource,
     LoopState,
@@ -29,7 +30,7 @@ from pipeline.agents.dqn_train import (
     grad_step,
     learn,
 )
-from pipeline.agents.tabular import Curve
+from pipeline.agents.dqn.parts import make_learner
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.torchrl_env import ArenaTorchEnv
 from pipeline.config import load_group
@@ -39,7 +40,7 @@ def _source(workers: int, specs: dict[str, Any], cfg: DQNConfig, learner: Any) -
     if workers == 0:
         env = ArenaTorchEnv(make_arena_batch(specs["arena"], robot=specs["robot"], num_threads=1))
         return LocalSource(env, learner, cfg)
-    from pipeline.agents.dqn_ray import RaySource
+    from pipeline.agents.dqn.ray_source import RaySource
 
     return RaySource(specs, cfg, [0, 0], _parallel(workers))
 
@@ -75,7 +76,7 @@ def train_rates(
     source = _source(workers, specs, cfg, learner)
     try:
         warm = 0
-        while warm < cfg.buffer_warmup_frames:
+        while warm < cfg.buffer.warmup_frames:
             data = source.next(learner)
             learner.buffer.extend(data.select(*KEYS).reshape(-1))
             warm += data.numel()
@@ -83,9 +84,10 @@ def train_rates(
         for _ in range(20):
             grad_step(learner, cfg)
         grad_s = (time.perf_counter() - t0) / 20
-        guess = 1 / (1 / guess + grad_s / cfg.collector_frames_per_grad_step)
+        guess = 1 / (1 / guess + grad_s / cfg.collector.frames_per_grad_step)
         budget = warm + int(seconds * guess)
-        cfg = replace(cfg, total_steps=budget, select_episodes=0, checkpoint_every_steps=0)
+        checkpoint = replace(cfg.checkpoint, every_steps=0)
+        cfg = replace(cfg, total_steps=budget, select_episodes=0, checkpoint=checkpoint)
         state = LoopState(frames=warm)
         curve = Curve(cfg, budget)  # type: ignore[arg-type]
         with tempfile.TemporaryDirectory() as out:
@@ -125,9 +127,9 @@ def main(arena: str, workers: list[int], seconds: float) -> None:
     first = "in-process" if base[0] == 0 else f"W={base[0]}"
     k = specs["arena"]["copies"]
     print(
-        f"\narena {arena}, K={k} copies per worker, {cfg.collector_ticks_per_batch} ticks per "
-        f"batch, 1 gradient step (batch {cfg.buffer_batch_size}) per "
-        f"{cfg.collector_frames_per_grad_step} frames\n"
+        f"\narena {arena}, K={k} copies per worker, {cfg.collector.ticks_per_batch} ticks per "
+        f"batch, 1 gradient step (batch {cfg.buffer.batch_size}) per "
+        f"{cfg.collector.frames_per_grad_step} frames\n"
     )
     print(
         f"| W workers | collect frames/s | x {first} | train frames/s | x {first} "

@@ -9,10 +9,10 @@ import time
 
 import ray
 
-from pipeline.agents.discretise import Discretiser
 from pipeline.agents.tabular import QLearningConfig, Selector, learn
+from pipeline.agents.tabular.ray_pool import RayPool
+from pipeline.arena.discretise import Discretiser
 from pipeline.config import load_group
-from pipeline.parallel import RayPool
 
 
 def measure(arena: str, workers: int, copies: int, seconds: float, round_ticks: int) -> float:

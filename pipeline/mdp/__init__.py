@@ -13,14 +13,20 @@ from pipeline.mdp.finite import (
     to_dense,
     to_sparse,
 )
-from pipeline.mdp.skill import RULES, agreement, greedy_agrees, skill_mdp
+from pipeline.mdp.rules import EXIT_VALUE, PAPER, RULE_NAMES, RULES, ExitRule, exit_rule
+from pipeline.mdp.skill import agreement, greedy_agrees, skill_mdp
 
 __all__ = [
+    "EXIT_VALUE",
+    "PAPER",
     "RULES",
+    "RULE_NAMES",
+    "ExitRule",
     "FiniteMDP",
     "agreement",
     "disjoint_union",
     "estimate_mdp",
+    "exit_rule",
     "expected_reward",
     "greedy_agrees",
     "q_values",

@@ -9,7 +9,8 @@ import numpy as np
 from pipeline.mdp.estimate import estimate_mdp
 from pipeline.mdp.finite import q_values
 from pipeline.mdp.random_mdps import random_skill_problem, random_sparse_mdp
-from pipeline.mdp.skill import RULES, agreement, skill_mdp
+from pipeline.mdp.rules import RULES
+from pipeline.mdp.skill import agreement, skill_mdp
 
 T = TypeVar("T")
 #: Shape of the arena's discretised model that ``estimate_mdp`` is timed on.
@@ -74,9 +75,9 @@ def run_bench(
     )
     q = _timed(lines, f"q_values(M) of the skill problem, gamma {gamma}", lambda: q_values(mdp))
     skill_mdps = {
-        rule: _timed(
+        rule.name: _timed(
             lines,
-            f"skill_mdp(M, rule={rule!r}), {int(skill.sum())} skill states",
+            f"skill_mdp(M, rule={rule.name!r}), {int(skill.sum())} skill states",
             lambda rule=rule: skill_mdp(mdp, skill, q, rule),
         )
         for rule in RULES

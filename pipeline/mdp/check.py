@@ -14,7 +14,8 @@ import numpy as np
 
 from pipeline.mdp.finite import disjoint_union, q_values
 from pipeline.mdp.random_mdps import FAMILIES, random_skill_problem
-from pipeline.mdp.skill import RULES, greedy_agrees, skill_mdp
+from pipeline.mdp.rules import RULES
+from pipeline.mdp.skill import greedy_agrees, skill_mdp
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,7 @@ def run_check(
             rows.append(
                 CheckRow(
                     family=family,
-                    rule=rule,
+                    rule=rule.name,
                     all_agree=float(np.mean(per_trial == 1.0)),
                     mean_agreement=float(np.mean(per_trial)),
                     max_q_error=float(np.max(np.abs(q_skill - q[skill]))),

@@ -3,28 +3,29 @@
 M' has the states ``S_skill + {tau}``: the skill states in their original order, then
 ``tau`` last (index ``n_skill``), absorbing and terminal. Transitions inside the skill are
 copied from M; every transition to a state outside the skill goes to ``tau``. The reward
-is 0 except on an exit transition ``(s, a) -> tau``, where it is set by one of two rules:
+is 0 except on an exit transition ``(s, a) -> tau``, where it is set by an
+:class:`~pipeline.mdp.rules.ExitRule`:
 
-* ``"paper"`` (eq. 3): ``Q*_M(s, a)``. Exact when transitions are deterministic.
-* ``"exit_value"``: the probability-weighted mean over the outside successors ``s'`` of
-  ``R(s, a, s') + gamma * V*_M(s')`` (``V*`` = 0 at terminal states): the continuation
-  value of the exit, exact for stochastic transitions too.
+* :data:`~pipeline.mdp.rules.PAPER` (eq. 3): ``Q*_M(s, a)``. Exact when transitions are
+  deterministic.
+* :data:`~pipeline.mdp.rules.EXIT_VALUE`: the probability-weighted mean over the outside
+  successors ``s'`` of ``R(s, a, s') + gamma * V*_M(s')`` (``V*`` = 0 at terminal states):
+  the continuation value of the exit, exact for stochastic transitions too.
 """
-
-from typing import Literal
 
 import numpy as np
 
 from pipeline.mdp._matrix import Matrix, block, column, multiply, row_sum, zeros
 from pipeline.mdp.finite import FiniteMDP
+from pipeline.mdp.rules import PAPER, ExitRule
 
-Rule = Literal["paper", "exit_value"]
-RULES: tuple[str, ...] = ("paper", "exit_value")
 #: Two actions tie as greedy when their Q-values are within this of the maximum.
 TIE_TOL = 1e-9
 
 
-def skill_mdp(mdp: FiniteMDP, skill: np.ndarray, q: np.ndarray, rule: Rule = "paper") -> FiniteMDP:
+def skill_mdp(
+    mdp: FiniteMDP, skill: np.ndarray, q: np.ndarray, rule: ExitRule = PAPER
+) -> FiniteMDP:
     """Build the skill MDP M' of ``mdp`` for the skill states ``skill``.
 
     The result has the form of ``mdp`` (dense in, dense out; sparse in, sparse out) and
@@ -36,7 +37,8 @@ def skill_mdp(mdp: FiniteMDP, skill: np.ndarray, q: np.ndarray, rule: Rule = "pa
         mdp: The model M with the universal reward.
         skill: Bool array ``[S]`` marking ``S_skill`` (at least one state).
         q: Q-values ``[S, A]`` of ``mdp`` the exit reward is built from.
-        rule: ``"paper"`` (eq. 3) or ``"exit_value"``.
+        rule: The exit rule (:data:`~pipeline.mdp.rules.PAPER`, eq. 3, or
+            :data:`~pipeline.mdp.rules.EXIT_VALUE`).
 
     Returns:
         The skill MDP M'.
@@ -51,8 +53,6 @@ def skill_mdp(mdp: FiniteMDP, skill: np.ndarray, q: np.ndarray, rule: Rule = "pa
     n_states, n_actions = mdp.n_states, mdp.n_actions
     skill = _check_skill(skill, n_states)
     q = _check_q(q, n_states, n_actions)
-    if rule not in RULES:
-        raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
     inside, outside = np.flatnonzero(skill), np.flatnonzero(~skill)
     rows = (inside[:, None] * n_actions + np.arange(n_actions)).ravel()
     p_rows, r_rows = mdp.p_rows[rows], mdp.r_rows[rows]
@@ -61,12 +61,10 @@ def skill_mdp(mdp: FiniteMDP, skill: np.ndarray, q: np.ndarray, rule: Rule = "pa
     _check_zero_reward_inside(p_in, r_rows[:, inside], live, inside, n_actions)
 
     exit_prob = row_sum(p_out)
-    if rule == "paper":
-        exit_reward = q[inside].ravel()
-    else:
-        v = np.where(mdp.terminal, 0.0, q.max(axis=1))
-        paid = row_sum(multiply(p_out, r_rows[:, outside])) + mdp.gamma * (p_out @ v[outside])
-        exit_reward = np.divide(paid, exit_prob, out=np.zeros_like(paid), where=exit_prob > 0)
+    v = np.where(mdp.terminal, 0.0, q.max(axis=1))
+    exit_reward = rule.expected(
+        q[inside].ravel(), p_out, r_rows[:, outside], v[outside], mdp.gamma, exit_prob
+    )
     exit_reward = np.where(exit_prob > 0, exit_reward, 0.0)
     return _assemble(mdp, p_in, exit_prob, exit_reward, mdp.terminal[inside])
 

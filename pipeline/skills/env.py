@@ -7,10 +7,10 @@ Observation:
     and ``tau``; every observation outside ``S_skill`` ends the episode.
 Rewards:
     0 while the robot stays in ``S_skill``; on the transition that leaves it (or ends the
-    episode of M at the light or the boundary) the exit reward of the chosen rule, paid by
-    an :class:`~pipeline.skills.rf.ExitRF`: the Q-table of a tabular pi_M
-    (:class:`~pipeline.skills.rf.TabularExits`) or the frozen network of a DQN
-    (:class:`~pipeline.skills.neural.NetSkillRF`).
+    episode of M at the light or the boundary) the exit reward of the chosen
+    :class:`~pipeline.mdp.rules.ExitRule`, read off an :class:`~pipeline.skills.rf.ExitRF`:
+    the Q-table of a tabular pi_M (:class:`~pipeline.skills.rf.TabularExits`) or the
+    frozen network of a DQN (:class:`~pipeline.agents.dqn.exits.NetSkillRF`).
 Episode end:
     *terminated* on leaving the skill (that is ``tau``) or at a terminal state of M;
     *truncated* at the universal time limit (``rf.max_steps`` ticks after the reset).
@@ -20,7 +20,8 @@ Starts:
 
 Because it offers ``copies``, ``robot``, ``layout``, ``rf``, ``pose``, ``t``,
 ``sample_starts``, ``reset``, ``step``, ``check_poses`` and ``close``,
-:func:`~pipeline.agents.tabular.train_qlearning`, :func:`~pipeline.agents.evaluate.evaluate`
+:func:`~pipeline.agents.tabular.learner.train_qlearning`,
+:func:`~pipeline.arena.evaluate.evaluate`
 and the TorchRL env :class:`~pipeline.arena.torchrl_env.ArenaTorchEnv` (so the DQN) drive
 it unchanged.
 """
@@ -28,7 +29,7 @@ it unchanged.
 import numpy as np
 
 from pipeline.arena.episodes import ArenaBatch, Step
-from pipeline.mdp import RULES
+from pipeline.mdp.rules import ExitRule
 from pipeline.skills.rf import ExitRF
 
 
@@ -39,7 +40,7 @@ class SkillEnv:
         self,
         batch: ArenaBatch,
         exits: ExitRF,
-        rule: str,
+        rule: ExitRule,
         starts: np.ndarray,
     ):
         """Wrap ``batch``; ``starts`` (n, 3) is the pool of skill start poses.
@@ -48,11 +49,9 @@ class SkillEnv:
         sit on the threshold) are dropped once, here.
 
         Raises:
-            ValueError: for an unknown rule, a mismatched R', or no usable start pose.
+            ValueError: for a mismatched R' or no usable start pose.
 
         """
-        if rule not in RULES:
-            raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
         if exits.n_actions != batch.robot.n_actions:
             raise ValueError(
                 f"the skill RF has {exits.n_actions} actions, the robot {batch.robot.n_actions}"
@@ -122,8 +121,8 @@ class SkillEnv:
             raise ValueError("the universal reward is not 0 inside the skill (eq. 3's premise)")
         reward = np.zeros(self.copies)
         if left.any():
-            reward[left] = self.exits.reward(
-                self.rule,
+            reward[left] = self.rule.pay(
+                self.exits,
                 self._obs[left],
                 actions[left],
                 out.reward[left],

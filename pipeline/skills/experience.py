@@ -3,7 +3,7 @@
 :class:`RecordingBatch` wraps an :class:`~pipeline.arena.episodes.ArenaBatch` (or anything
 with its interface, e.g. a :class:`~pipeline.skills.env.SkillEnv`) and records each
 transition of a copy between its ``reset`` and the tick that ends its episode, so
-:func:`~pipeline.agents.evaluate.evaluate` drives the rollouts and no second episode loop
+:func:`~pipeline.arena.evaluate.evaluate` drives the rollouts and no second episode loop
 exists. The recorded :class:`Experience` feeds the exits of the skill RF, the start poses
 of M', the visit counts of verification and the estimated model of M.
 
@@ -11,17 +11,14 @@ Raw observations are always recorded (a DQN's skill lives on them); the tabular 
 ``s``/``s_next`` only when a discretisation is given, else they are -1.
 """
 
-from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
-from pipeline.agents.discretise import Discretiser
-from pipeline.agents.evaluate import Evaluation, evaluate
+from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import Step
-
-Policy = Callable[[np.ndarray], np.ndarray]
+from pipeline.arena.evaluate import Evaluation, Policy, evaluate
 
 
 @dataclass(frozen=True)

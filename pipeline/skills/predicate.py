@@ -1,7 +1,7 @@
 """A skill: a named predicate on observations that picks ``S_skill`` (``conf/skill/*.yaml``).
 
 The predicate is "some of the chosen proximity rays read below ``threshold``". On the
-tabular discretisation (:class:`~pipeline.agents.discretise.Discretiser`) a ray is only
+tabular discretisation (:class:`~pipeline.arena.discretise.Discretiser`) a ray is only
 known to be below ``near`` or not, so the predicate is exact there only when
 ``threshold == near``: it is then "the near-pattern has one of the chosen bits set".
 :func:`skill_states` refuses any other threshold instead of silently rounding it.
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.agents.discretise import Discretiser
+from pipeline.arena.discretise import Discretiser
 
 #: How close ``threshold`` must be to the discretisation's ``near`` to count as equal.
 THRESHOLD_TOL = 1e-9

@@ -41,18 +41,24 @@ def tracked_stage(
 ) -> Callable[[DictConfig], T]:
     """``run`` inside one MLflow run (``cfg.tracking``) that logs ``out_dir`` when it ends.
 
-    The tracking store is checked before ``run`` starts, so a dead server stops the stage
-    before any work; the run is tagged ``stage`` and named by :func:`run_name`.
+    The tracking store is checked before ``run`` starts (by
+    :func:`~pipeline.tracking.tracked_run`), so a dead server stops the stage before any
+    work; the run is tagged ``stage`` and named by :func:`run_name`. A stage of one agent
+    also logs that agent's model (:meth:`~pipeline.agents.base.Agent.log_model`).
     """
-    from pipeline.tracking import check_tracking, tracked_run
+    from pipeline.tracking import tracked_run
 
     def tracked(cfg: DictConfig) -> Any:
-        check_tracking(cfg.tracking)
         with tracked_run(
             cfg.tracking, cfg, tags={"stage": stage}, run_name=run_name(cfg, stage)
         ) as tracker:
             result = run(cfg)
-            tracker.log_outputs(Path(cfg.out_dir), metrics_file)
+            out = Path(cfg.out_dir)
+            tracker.log_outputs(out, metrics_file)
+            if "agent" in cfg:
+                from pipeline.agents import registry
+
+                registry.get(str(cfg.agent.name)).log_model(tracker, out)
         return result
 
     return tracked

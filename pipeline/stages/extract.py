@@ -1,24 +1,21 @@
 """Extract a skill RF from a trained agent: ``python -m pipeline.stages.extract``.
 
-``python -m pipeline.stages.extract arena=obstacles skill=near_obstacle seed=0`` reads
-``train_dir/q_table.npz`` (``agent=dqn``: ``train_dir/q_net.pt``), runs epsilon-greedy
-rollouts of pi_M in the arena and writes into ``out_dir``:
+``python -m pipeline.stages.extract arena=obstacles skill=near_obstacle seed=0`` reads the
+train stage's model in ``train_dir``, runs epsilon-greedy rollouts of pi_M in the arena
+and writes into ``out_dir``:
 
 * ``skill_rf.npz``: the observed exits (``exit_*``: poses, observations, ``s, a, r, s'`` and
   the reward of each rule) and ``starts``, the poses where pi_M was in the skill (starts of
-  M'); tabular: R' of M' for both rules (``q_exit``: eq. 3's ``Q_M(s, a)``; ``v``: the
-  ``V_M`` that ``exit_value`` pays as ``r + gamma * V_M(s')``; ``exit_value`` and
-  ``exit_count``: its per-``(s, a)`` mean and count over the observed exits) and the skill
-  mask;
-* ``q_net.pt`` (``agent=dqn`` only): R' is the frozen network of pi_M
-  (:class:`~pipeline.skills.neural.NetSkillRF`), saved with this stage's meta;
+  M'), plus R' as the agent keeps it (:meth:`~pipeline.agents.base.Agent.freeze`; tabular:
+  ``skill``, ``q_exit``: eq. 3's ``Q_M(s, a)``, ``v``: the ``V_M`` that ``exit_value`` pays
+  as ``r + gamma * V_M(s')``, ``exit_value`` and ``exit_count``: its per-``(s, a)`` mean and
+  count over the observed exits; DQN: the frozen network of pi_M as ``q_net.pt``);
 * ``experience.npz``: every transition of the rollouts (the model of M is estimated from it);
 * ``skill_rf.png`` (the paper's Fig. 3) and ``metrics.json``.
 """
 
 import logging
 from pathlib import Path
-from typing import Any
 
 import hydra
 import numpy as np
@@ -26,19 +23,12 @@ from omegaconf import DictConfig
 
 import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
 from pipeline.io import save_figure, save_json, save_npz
-from pipeline.mdp import RULES
-from pipeline.skills.artefacts import (
-    arena_batch,
-    load_net,
-    load_pi_m,
-    net_pi_m,
-    parts,
-    without_skill,
-)
+from pipeline.mdp.rules import RULES
 from pipeline.skills.experience import Experience, behaviour_policy, record_rollouts
 from pipeline.skills.figures import skill_rf_figure
-from pipeline.skills.rf import ExitRF, SkillRF
+from pipeline.skills.rf import ExitRF
 from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.stages.skill_inputs import arena_batch, load_pi_m, parts
 
 log = logging.getLogger(__name__)
 
@@ -52,7 +42,7 @@ def exits_of(exp: Experience, rf: ExitRF) -> Experience:
 def exit_rewards(exits: Experience, rf: ExitRF) -> dict[str, np.ndarray]:
     """Rule -> the reward R' pays on each exit."""
     return {
-        rule: rf.reward(rule, exits.obs, exits.a, exits.r, exits.obs_next, exits.terminated)
+        rule.name: rule.pay(rf, exits.obs, exits.a, exits.r, exits.obs_next, exits.terminated)
         for rule in RULES
     }
 
@@ -86,42 +76,13 @@ def extract_metrics(
     return metrics
 
 
-def tabular_rf_arrays(rf: SkillRF, exits: Experience) -> dict[str, np.ndarray]:
-    """The tabular R' as ``skill_rf.npz`` keeps it, with the per-``(s, a)`` exit_value mean."""
-    mean, count = rf.exit_table(
-        "exit_value", exits.s, exits.a, exits.r, exits.s_next, exits.terminated
-    )
-    return {
-        "skill": rf.skill,
-        "q_exit": rf.q_exit,
-        "v": rf.v,
-        "exit_value": mean,
-        "exit_count": count,
-    }
-
-
-#: What the frozen network of R' keeps of its train stage's meta (the agent it was trained
-#: with, too: its reward scale).
-NET_KEYS = ("obs_transform", "n_obs", "n_actions", "hidden", "agent")
-
-
-def save_frozen_net(out: Path, net: Any, net_meta: dict[str, Any], meta: dict[str, Any]) -> None:
-    """R' of a DQN: its network as ``out/q_net.pt``, under this stage's meta."""
-    from pipeline.agents.dqn import Q_NET, save_q_net
-
-    save_q_net(out / Q_NET, net, {**meta, **{k: net_meta[k] for k in NET_KEYS}})
-
-
 def run(cfg: DictConfig) -> dict[str, float]:
     """Extract the skill RF of ``cfg.skill`` from ``cfg.train_dir``; returns its metrics."""
     p = parts(cfg)
     out = Path(cfg.out_dir)
     meta = p.meta(cfg, train_dir=str(cfg.train_dir))
-    if p.neural:
-        net, net_meta = load_net(cfg.train_dir, without_skill(meta), p, "train")
-        pi_m = net_pi_m(net, net_meta, p)
-    else:
-        pi_m = load_pi_m(p, cfg, cfg.train_dir)
+    pi_m = load_pi_m(p, cfg, cfg.train_dir)
+    rf = pi_m.exits(p.skill)
     epsilon, episodes = float(cfg.rollout.epsilon), int(cfg.rollout.episodes)
     if not 0 <= epsilon <= 1 or episodes < 1:
         raise ValueError("rollout.epsilon must be in [0, 1] and rollout.episodes >= 1")
@@ -136,26 +97,24 @@ def run(cfg: DictConfig) -> dict[str, float]:
         epsilon,
     )
     try:
-        policy = behaviour_policy(pi_m.greedy, p.n_actions, epsilon, rng)
-        exp, _ = record_rollouts(batch, p.disc, policy, batch.sample_starts(rng, episodes))
+        policy = behaviour_policy(pi_m.act, p.n_actions, epsilon, rng)
+        exp, _ = record_rollouts(batch, p.states, policy, batch.sample_starts(rng, episodes))
         layout, k_min = batch.layout, batch.rf.k_min
     finally:
         batch.close()
-    exits = exits_of(exp, pi_m.exits)
+    exits = exits_of(exp, rf)
     if not len(exits):
         raise ValueError(f"pi_M never left the skill {p.skill.name} in {episodes} rollouts")
-    paid = exit_rewards(exits, pi_m.exits)
-    in_skill = pi_m.exits.in_skill(exp.obs)
+    paid = exit_rewards(exits, rf)
+    in_skill = rf.in_skill(exp.obs)
     save_npz(
         out / "skill_rf.npz",
         meta,
         starts=exp.pose[in_skill],
-        **({} if p.neural else tabular_rf_arrays(pi_m.exits.rf, exits)),
+        **p.agent.freeze(pi_m, p.skill, exits, out, meta),
         **exits.arrays("exit_"),
         **{f"exit_reward_{rule}": value for rule, value in paid.items()},
     )
-    if p.neural:
-        save_frozen_net(out, net, net_meta, meta)
     save_npz(out / "experience.npz", meta, **exp.arrays())
     title = f"skill RF of {p.skill.name} in {layout.name} ({cfg.agent.name})"
     fig = skill_rf_figure(

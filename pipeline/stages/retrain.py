@@ -1,12 +1,13 @@
 """Learn pi_M' on the skill MDP M': ``python -m pipeline.stages.retrain``.
 
 ``python -m pipeline.stages.retrain arena=obstacles skill=near_obstacle rule=exit_value``
-reads ``extract_dir/skill_rf.npz`` (``agent=dqn``: and the frozen ``q_net.pt``), wraps the
-arena in a :class:`~pipeline.skills.env.SkillEnv` (episodes start where pi_M was in the
-skill and end on leaving it, paid by ``rule``) and runs the same learner from scratch:
-tabular Q-learning, or a fresh DQN collecting from M' through the TorchRL env. Writes into
-``out_dir``: ``q_skill.npz`` (Q_M', with its discretisation, skill and rule; ``agent=dqn``:
-``q_net.pt``), ``learning_curve.csv`` and ``metrics.json``.
+reads R' as the extract stage kept it (``extract_dir/skill_rf.npz``, and for the DQN the
+frozen ``q_net.pt``), wraps the arena in a :class:`~pipeline.skills.env.SkillEnv` (episodes
+start where pi_M was in the skill and end on leaving it, paid by ``rule``) and runs the same
+learner from scratch on it (a DQN collects from a second M' of its own). Writes into
+``out_dir``: the agent's retrain model (``q_skill.npz`` of the tabular agent, ``q_net.pt``
+of the DQN; with the skill and rule in its meta), ``learning_curve.csv`` and
+``metrics.json``.
 """
 
 import logging
@@ -18,88 +19,55 @@ import numpy as np
 from omegaconf import DictConfig
 
 import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
-from pipeline.agents.evaluate import Policy, evaluate
-from pipeline.agents.tabular import greedy_policy, train_qlearning
-from pipeline.io import save_csv, save_json, save_npz
-from pipeline.mdp import RULES
-from pipeline.skills.artefacts import (
-    Parts,
-    PolicyM,
-    arena_batch,
-    load_checked,
-    load_net,
-    net_pi_m,
-    parts,
-    tabular_pi_m,
-)
+from pipeline.agents.base import Trained, TrainJob
+from pipeline.arena.evaluate import evaluate
+from pipeline.config import container
+from pipeline.io import save_csv, save_json
+from pipeline.mdp.rules import ExitRule, exit_rule
 from pipeline.skills.env import SkillEnv
-from pipeline.skills.rf import SkillRF
 from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.stages.skill_inputs import Parts, arena_batch, load_skill_rf, parts
 
 log = logging.getLogger(__name__)
 
-#: The arrays of ``skill_rf.npz`` that a tabular M' is built from (a DQN's: ``starts``).
-SKILL_RF_ARRAYS = ("skill", "q_exit", "v", "starts")
-
-
-def load_skill_rf(
-    p: Parts, cfg: DictConfig, expected: dict[str, Any]
-) -> tuple[PolicyM, np.ndarray]:
-    """R' (as pi_M with its exit rewards) and the start poses of M', checked against the config.
-
-    Tabular: R' from ``extract_dir/skill_rf.npz``; DQN: the frozen network
-    ``extract_dir/q_net.pt``. The start poses come from ``skill_rf.npz`` in both cases.
-    """
-    path = Path(cfg.extract_dir) / "skill_rf.npz"
-    _, data = load_checked(path, expected, ("starts",) if p.neural else SKILL_RF_ARRAYS)
-    if p.neural:
-        return net_pi_m(*load_net(cfg.extract_dir, expected, p, "extract"), p), data["starts"]
-    skill = data["skill"].astype(bool)
-    if not np.array_equal(skill, p.skill_mask):
-        raise ValueError(f"{path}: its skill states differ from those of the configured skill")
-    rf = SkillRF(skill, data["q_exit"], data["v"], p.agent.gamma)
-    return tabular_pi_m(rf.q_exit, p, rf), data["starts"]
-
 
 def learn_on_skill(
-    cfg: DictConfig, p: Parts, env: SkillEnv, meta: dict[str, Any]
-) -> tuple[Policy, Any]:
-    """Train the configured agent from scratch on M' (``env``); its greedy policy + result.
+    cfg: DictConfig, p: Parts, env: SkillEnv, rule: ExitRule, meta: dict[str, Any]
+) -> Trained:
+    """Train the configured agent from scratch on M' (``env``); writes its retrain model."""
 
-    Tabular: ``q_skill.npz``; DQN: ``q_net.pt`` (its collection env is a second M' of its own).
-    """
-    out, seed = Path(cfg.out_dir), int(cfg.seed)
-    if not p.neural:
-        result = train_qlearning(env, p.disc, p.agent, np.random.default_rng(seed))
-        save_npz(out / "q_skill.npz", meta, q=result.q)
-        return greedy_policy(result.q, p.disc), result
-    from pipeline.agents.dqn_stage import train_dqn_run
+    def another_skill_env(num_threads: int) -> SkillEnv:
+        return SkillEnv(arena_batch(cfg, num_threads), env.exits, rule, env.starts)
 
-    def skill_env(num_threads: int) -> SkillEnv:
-        return SkillEnv(arena_batch(cfg, num_threads), env.exits, env.rule, env.starts)
-
-    policy, result, _ = train_dqn_run(cfg, env, p.agent, meta, make_batch=skill_env)
-    return policy, result
+    job = TrainJob(
+        config=p.config,
+        env=env,
+        seed=int(cfg.seed),
+        out_dir=Path(cfg.out_dir),
+        model_file=p.agent.model_file("retrain"),
+        meta=meta,
+        specs={key: container(cfg[key]) for key in ("arena", "robot", "rf")},
+        make_env=another_skill_env,
+    )
+    return p.agent.train(job)
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
     """Train the configured agent on M' for ``cfg.rule``; returns its metrics."""
     p = parts(cfg)
-    rule = str(cfg.rule)
-    if rule not in RULES:
-        raise ValueError(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
+    rule = exit_rule(str(cfg.rule))
     out = Path(cfg.out_dir)
-    meta = p.meta(cfg, rule=rule, extract_dir=str(cfg.extract_dir))
-    pi_m, pool = load_skill_rf(p, cfg, meta)
+    meta = p.meta(cfg, rule=rule.name, extract_dir=str(cfg.extract_dir))
+    pi_m, pool = load_skill_rf(p, cfg.extract_dir, meta)
     name = f"{cfg.arena.name}/{cfg.agent.name}/{p.skill.name}/{rule}/seed {cfg.seed}"
-    log.info("retraining %s on M': %d steps, %d start poses", name, p.agent.total_steps, len(pool))
+    log.info("retraining %s on M': %d steps, %d start poses", name, p.config.total_steps, len(pool))
     batch = arena_batch(cfg)
     try:
-        env = SkillEnv(batch, pi_m.exits, rule, pool)
-        policy, result = learn_on_skill(cfg, p, env, meta)
+        env = SkillEnv(batch, pi_m.exits(p.skill), rule, pool)
+        result = learn_on_skill(cfg, p, env, rule, meta)
         starts = env.sample_starts(np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes))
-        learned = evaluate(env, policy, starts, record=0)
-        original = evaluate(env, pi_m.greedy, starts, record=0)
+        learned = evaluate(env, result.q.act, starts, record=0)
+        original = evaluate(env, pi_m.act, starts, record=0)
     finally:
         batch.close()
     metrics = {

@@ -1,14 +1,11 @@
-"""Stage plumbing shared by extract, retrain and verify: config -> parts, checked inputs.
+"""Plumbing of the skill stages (extract, retrain, verify): config -> parts, checked inputs.
 
-Every input artefact (``q_table.npz`` / ``q_net.pt`` of train, ``skill_rf.npz`` (+ the
-frozen ``q_net.pt`` of a DQN) of extract, ``q_skill.npz`` / ``q_net.pt`` of retrain) carries
-a ``meta`` record of the arena, robot, RF, discretisation (tabular only) and agent it
-belongs to. :func:`check_meta` compares it with the configured ones and refuses a mismatch
-with one line naming the key, before any long work starts.
-
-Both agents are served: ``agent=qlearning`` (Q-tables over the discretisation, ``S_skill``
-a set of states) and ``agent=dqn`` (Q-networks over raw observations, ``S_skill`` the
-predicate itself). :func:`load_pi_m` and :func:`load_pi_skill` hide which one it is.
+Every input artefact (the train stage's model, ``skill_rf.npz`` and ``experience.npz`` of
+extract, the retrain stage's model) carries a ``meta`` record of the arena, robot, RF,
+discretisation (agents with discrete states), agent, seed and skill it belongs to.
+:func:`check_meta` compares it with the configured ones and refuses a mismatch with one
+line naming the key, before any long work starts. Which agent made a model is the
+registry's business (:mod:`pipeline.agents.registry`); nothing here asks.
 """
 
 from collections.abc import Mapping
@@ -19,46 +16,42 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig
 
-from pipeline.agents.discretise import Discretiser
-from pipeline.agents.evaluate import Policy
-from pipeline.agents.tabular import QLearningConfig, greedy_policy
+from pipeline.agents import registry
+from pipeline.agents.base import Agent, QFunction
+from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.robot import RobotSpec
 from pipeline.config import container
 from pipeline.io import load_npz
-from pipeline.skills.predicate import Skill, skill_states
-from pipeline.skills.rf import ExitRF, SkillRF, TabularExits
+from pipeline.skills.predicate import Skill
 
 #: Arena keys that do not change the arena (how many copies run side by side).
 _NOT_LAYOUT = ("copies",)
+#: What must agree between an artefact and the configuration it is used under.
+_MATCHED = ("arena", "robot", "rf", "agent", "discretisation", "gamma", "seed")
 
 
 @dataclass(frozen=True, eq=False)
 class Parts:
     """What a skill stage is configured with, validated (no simulator built yet).
 
-    ``disc`` and ``skill_mask`` (the tabular ``S_skill``) are None for a DQN.
+    ``states`` is the agent's discretisation (None for agents on raw observations).
     """
 
-    agent: Any  # QLearningConfig or DQNConfig
-    disc: Discretiser | None
+    agent: Agent
+    config: Any
+    states: Discretiser | None
     skill: Skill
-    skill_mask: np.ndarray | None
     n_actions: int
-
-    @property
-    def neural(self) -> bool:
-        """Whether the agent is a DQN (no discretisation)."""
-        return self.disc is None
+    n_sensors: int
 
     def meta(self, cfg: DictConfig, **extra: Any) -> dict[str, Any]:
         """The ``meta`` record of an artefact written under ``cfg``."""
-        tabular = {} if self.disc is None else {"discretisation": self.disc.to_dict()}
         return {
             "arena": container(cfg.arena),
             "robot": container(cfg.robot),
             "rf": container(cfg.rf),
-            **tabular,
+            **self.agent.meta(self.config, self.n_sensors),
             "agent": container(cfg.agent),
             "skill": self.skill.to_dict(),
             "seed": int(cfg.seed),
@@ -67,18 +60,14 @@ class Parts:
 
 
 def parts(cfg: DictConfig) -> Parts:
-    """Validate the agent, discretisation and skill of ``cfg`` (fails fast, no PyBullet)."""
+    """Validate the agent, its states and the skill of ``cfg`` (fails fast, no PyBullet)."""
     robot = RobotSpec.from_dict(container(cfg.robot))
     skill = Skill.from_dict(container(cfg.skill), robot.n_sensors)
-    if cfg.agent.name == "dqn":
-        from pipeline.agents.dqn import DQNConfig  # torch only when needed
-
-        return Parts(DQNConfig.from_dict(cfg.agent), None, skill, None, robot.n_actions)
-    if cfg.agent.name != "qlearning":
-        raise ValueError(f"agent {cfg.agent.name!r} is unknown; use agent=qlearning or agent=dqn")
-    agent = QLearningConfig.from_dict(cfg.agent)
-    disc = Discretiser.from_agent(cfg.agent, robot.n_sensors)
-    return Parts(agent, disc, skill, skill_states(skill, disc), robot.n_actions)
+    agent = registry.get(str(cfg.agent.name))
+    config = agent.config(cfg.agent)
+    agent.check_skill(config, skill, robot.n_sensors)
+    states = agent.states(config, robot.n_sensors)
+    return Parts(agent, config, states, skill, robot.n_actions, robot.n_sensors)
 
 
 def arena_batch(cfg: DictConfig, num_threads: int = 0) -> ArenaBatch:
@@ -100,6 +89,7 @@ def _comparable(meta: Mapping[str, Any], with_skill: bool) -> dict[str, Any]:
         "agent": meta["agent"]["name"],
         "discretisation": meta.get("discretisation"),
         "gamma": float(meta["agent"]["gamma"]),
+        "seed": meta.get("seed"),
     }
     if with_skill:
         view["skill"] = meta["skill"]
@@ -110,7 +100,8 @@ def check_meta(meta: Mapping[str, Any], expected: Mapping[str, Any], path: Path)
     """Refuse an artefact whose ``meta`` does not match ``expected`` (one-line ValueError).
 
     Both are full meta records (:meth:`Parts.meta`); the arena (without ``copies``), robot,
-    universal RF, discretisation, ``gamma`` and (when ``expected`` has one) skill must match.
+    universal RF, discretisation, agent, ``gamma``, seed and (when ``expected`` has one)
+    skill must match.
     """
     with_skill = "skill" in expected
     try:
@@ -118,9 +109,10 @@ def check_meta(meta: Mapping[str, Any], expected: Mapping[str, Any], path: Path)
     except KeyError as e:
         raise ValueError(f"{path}: not a skill-pipeline artefact (meta has no {e})") from None
     want = _comparable(expected, with_skill)
-    for key, value in want.items():
-        if got[key] == value:
+    for key in (*_MATCHED, *(["skill"] if with_skill else [])):
+        if got[key] == want[key]:
             continue
+        value = want[key]
         if key == "arena" and got[key].get("name") != value.get("name"):
             raise ValueError(
                 f"{path} belongs to arena {got[key].get('name')!r}, "
@@ -156,105 +148,47 @@ def load_checked(
     return meta, data
 
 
-def load_q(
-    path: str | Path, expected: Mapping[str, Any], n_states: int, n_actions: int
-) -> tuple[dict[str, Any], np.ndarray]:
-    """Load and check a Q-table artefact: ``(meta, q)``, ``q`` of shape ``[n_states, n_actions]``.
-
-    Pass ``expected`` through :func:`without_skill` for a train Q-table (it has no skill).
-    """
-    meta, data = load_checked(path, expected, ("q",))
-    q = data["q"]
-    if q.shape != (n_states, n_actions) or not np.all(np.isfinite(q)):
-        raise ValueError(f"{path}: q has shape {q.shape}, expected ({n_states}, {n_actions})")
-    return meta, q
-
-
 def without_skill(meta: Mapping[str, Any]) -> dict[str, Any]:
-    """``meta`` without its skill (what a train Q-table is checked against)."""
+    """``meta`` without its skill (what a train model is checked against)."""
     return {k: v for k, v in meta.items() if k != "skill"}
 
 
-@dataclass(frozen=True, eq=False)
-class PolicyM:
-    """A policy of M as the skill stages use it: greedy actions and the R' it defines.
-
-    Attributes:
-        greedy: Raw observations (n, 11) -> greedy actions (n,).
-        exits: R' of the configured skill built from its Q-values (tabular or network).
-        q: The Q-table (tabular pi_M), None for a DQN.
-
-    """
-
-    greedy: Policy
-    exits: ExitRF
-    q: np.ndarray | None = None
-
-
-def tabular_pi_m(q: np.ndarray, p: Parts, rf: SkillRF | None = None) -> PolicyM:
-    """A Q-table's policy, with R' ``rf`` (default: built from ``q`` for the skill)."""
-    rf = rf if rf is not None else SkillRF.from_q(q, p.skill_mask, p.agent.gamma)
-    return PolicyM(greedy_policy(q, p.disc), TabularExits(rf, p.disc), q)
-
-
-def load_net(
-    directory: str | Path, expected: Mapping[str, Any], p: Parts, stage: str
-) -> tuple[Any, dict]:
-    """The ``q_net.pt`` that ``stage`` wrote into ``directory`` and its meta, checked.
+def load_model(
+    p: Parts, directory: str | Path, stage: str, expected: Mapping[str, Any]
+) -> tuple[QFunction, dict[str, Any]]:
+    """The model that ``stage`` (train or retrain) wrote into ``directory``, checked.
 
     Raises:
-        FileNotFoundError: naming the file and the stage to run (``agent=dqn``).
-        ValueError: if its meta does not match ``expected`` or the robot's actions.
+        FileNotFoundError: naming the file and the stage to run.
+        ValueError: if its meta does not match ``expected``.
 
     """
-    from pipeline.agents.dqn import Q_NET, load_q_net
-
-    path = Path(directory) / Q_NET
-    if not path.is_file():
-        raise FileNotFoundError(
-            f"artefact {path} not found: run the {stage} stage with agent=dqn first"
-        )
-    net, meta = load_q_net(directory)
-    check_meta(meta, expected, path)
-    if int(meta["n_actions"]) != p.n_actions:
-        raise ValueError(f"{path}: the network has {meta['n_actions']} actions, not {p.n_actions}")
-    return net, meta
+    q, meta = registry.load_model(p.agent, directory, stage)
+    check_meta(meta, expected, Path(directory) / p.agent.model_file(stage))
+    return q, meta
 
 
-def net_pi_m(net: Any, meta: Mapping[str, Any], p: Parts) -> PolicyM:
-    """A Q-network's policy and R' (:class:`~pipeline.skills.neural.NetSkillRF`)."""
-    from pipeline.agents.dqn import DQNConfig, net_policy
-    from pipeline.arena.torchrl_env import ObsTransform
-    from pipeline.skills.neural import NetSkillRF
-
-    transform = ObsTransform.from_dict(meta["obs_transform"])
-    trained = DQNConfig.from_dict(meta["agent"])
-    rf = NetSkillRF(p.skill, net, transform, trained.gamma, trained.loss_reward_scale)
-    return PolicyM(net_policy(net, transform), rf)
+def load_pi_m(p: Parts, cfg: DictConfig, directory: str | Path) -> QFunction:
+    """pi_M of the train stage in ``directory``, checked against the config."""
+    return load_model(p, directory, "train", without_skill(p.meta(cfg)))[0]
 
 
-def load_pi_m(p: Parts, cfg: DictConfig, directory: str | Path) -> PolicyM:
-    """pi_M of the train stage in ``directory`` (``q_table.npz`` or ``q_net.pt``), checked."""
-    expected = without_skill(p.meta(cfg))
-    if p.neural:
-        return net_pi_m(*load_net(directory, expected, p, "train"), p)
-    _, q = load_q(Path(directory) / "q_table.npz", expected, p.disc.n_states, p.n_actions)
-    return tabular_pi_m(q, p)
-
-
-def load_pi_skill(p: Parts, cfg: DictConfig, rule: str, directory: str | Path) -> PolicyM:
+def load_pi_skill(p: Parts, cfg: DictConfig, rule: str, directory: str | Path) -> QFunction:
     """pi_M' of ``rule`` from a retrain stage's ``directory``, checked to be of that rule."""
-    expected = p.meta(cfg)
-    if p.neural:
-        from pipeline.agents.dqn import Q_NET
-
-        net, meta = load_net(directory, expected, p, "retrain")
-        path = Path(directory) / Q_NET
-        policy = net_pi_m(net, meta, p)
-    else:
-        path = Path(directory) / "q_skill.npz"
-        meta, q = load_q(path, expected, p.disc.n_states, p.n_actions)
-        policy = tabular_pi_m(q, p)
+    q, meta = load_model(p, directory, "retrain", p.meta(cfg))
     if meta.get("rule") != rule:
+        path = Path(directory) / p.agent.model_file("retrain")
         raise ValueError(f"{path} was retrained with rule {meta.get('rule')!r}, listed as {rule!r}")
-    return policy
+    return q
+
+
+def load_skill_rf(
+    p: Parts, extract_dir: str | Path, expected: Mapping[str, Any]
+) -> tuple[QFunction, np.ndarray]:
+    """R' as the extract stage kept it (as a Q-function of M) and the start poses of M'."""
+    path = Path(extract_dir) / "skill_rf.npz"
+    meta, data = load_checked(path, expected, ("starts", *p.agent.rf_arrays))
+    q, own_meta = p.agent.thaw(path, data, meta, p.skill)
+    if own_meta is not None:
+        check_meta(own_meta, expected, path.parent / p.agent.model_file("retrain"))
+    return q, data["starts"]

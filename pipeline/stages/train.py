@@ -1,8 +1,9 @@
 """Train one agent in one arena: ``python -m pipeline.stages.train arena=corridor seed=0``.
 
-Writes into ``out_dir``: ``q_table.npz`` (with its discretisation and arena; ``agent=dqn``:
-``q_net.pt``, see :mod:`pipeline.agents.dqn_stage`), ``metrics.json``, ``learning_curve.csv``,
-``arena.png`` (Fig. 1) and ``trajectories.png`` (Fig. 2).
+Writes into ``out_dir``: the agent's model file (``q_table.npz`` of the tabular agent, with
+its discretisation; ``q_net.pt`` of the DQN: see :mod:`pipeline.agents.registry`),
+``metrics.json``, ``learning_curve.csv``, ``arena.png`` (Fig. 1) and ``trajectories.png``
+(Fig. 2).
 """
 
 import logging
@@ -15,58 +16,31 @@ import numpy as np
 from omegaconf import DictConfig
 
 import pipeline.schema  # noqa: F401  (registers the config schemas)
-from pipeline.agents.discretise import Discretiser
-from pipeline.agents.evaluate import Evaluation, evaluate
-from pipeline.agents.tabular import (
-    QLearningConfig,
-    Selector,
-    TrainResult,
-    greedy_policy,
-    learn,
-    train_qlearning,
-)
+from pipeline.agents import registry
+from pipeline.agents.base import Agent, Trained, TrainJob
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
+from pipeline.arena.evaluate import Evaluation, evaluate
 from pipeline.config import container
-from pipeline.io import save_csv, save_figure, save_json, save_npz
+from pipeline.io import save_csv, save_figure, save_json
 from pipeline.plots import arena_figure, learning_curve_figure, trajectories_figure
-from pipeline.stages import run_or_exit
+from pipeline.stages import run_or_exit, tracked_stage
 from pipeline.sweep import write_job_summary
-from pipeline.tracking import check_tracking, tracked_run
 
 log = logging.getLogger(__name__)
 
 
-AGENTS = ("qlearning", "dqn")
-
-
-def build(cfg: DictConfig) -> tuple[ArenaBatch, Discretiser | None, Any]:
-    """Validate the config and build the arena batch and learner settings (fails fast).
-
-    ``agent=qlearning`` gives its discretisation and :class:`QLearningConfig`; ``agent=dqn``
-    no discretisation and a :class:`~pipeline.agents.dqn.DQNConfig`.
-    """
-    if cfg.agent.name not in AGENTS:
-        raise ValueError(f"agent {cfg.agent.name!r} is unknown; use agent=qlearning or agent=dqn")
-    if cfg.agent.name == "dqn":
-        from pipeline.agents.dqn import DQNConfig
-        from pipeline.agents.dqn_checkpoint import check_resume
-
-        agent: Any = DQNConfig.from_dict(cfg.agent)
-        check_resume(Path(cfg.out_dir), bool(cfg.resume))
-    else:
-        if cfg.resume:
-            raise ValueError("resume=true needs agent=dqn (Q-learning runs do not checkpoint)")
-        agent = QLearningConfig.from_dict(cfg.agent)
+def build(cfg: DictConfig) -> tuple[ArenaBatch, Agent, Any]:
+    """Validate the config and build the arena batch, the agent and its config (fails fast)."""
+    agent = registry.get(str(cfg.agent.name))
+    config = agent.config(cfg.agent)
+    agent.check_resume(Path(cfg.out_dir), bool(cfg.resume))
     batch = make_arena_batch(
         container(cfg.arena),
         robot=container(cfg.robot),
         rf=container(cfg.rf),
         num_threads=int(cfg.parallel.ray_threads),
     )
-    if cfg.agent.name == "dqn":
-        return batch, None, agent
-    disc = Discretiser.from_agent(cfg.agent, batch.robot.n_sensors)
-    return batch, disc, agent
+    return batch, agent, config
 
 
 def eval_starts(batch: ArenaBatch, cfg: DictConfig) -> np.ndarray:
@@ -97,34 +71,6 @@ def write_figures(out: Path, batch: ArenaBatch, ev: Evaluation, title: str) -> N
     )
 
 
-def train(
-    cfg: DictConfig, batch: ArenaBatch, disc: Discretiser, agent: QLearningConfig
-) -> TrainResult:
-    """Q-learning in this process (``parallel.workers=0``) or fed by Ray arena workers."""
-    rng = np.random.default_rng(cfg.seed)
-    if cfg.parallel.workers == 0:
-        return train_qlearning(batch, disc, agent, rng)
-    from pipeline.parallel import RayPool, ray_session
-
-    with ray_session(container(cfg.parallel)):
-        selector = Selector(batch, disc, batch.sample_starts(rng, agent.select_episodes))
-        pool = RayPool(
-            container(cfg.arena),
-            container(cfg.robot),
-            container(cfg.rf),
-            disc,
-            int(cfg.seed),
-            container(cfg.parallel),
-        )
-        try:
-            log.info("%d Ray arena workers x %d copies", len(pool.actors), batch.copies)
-            return learn(
-                pool, disc, batch.robot.n_actions, agent, selector, int(cfg.parallel.round_ticks)
-            )
-        finally:
-            pool.close()
-
-
 def run_meta(cfg: DictConfig) -> dict[str, Any]:
     """The config a trained artefact belongs to (saved beside it)."""
     return {
@@ -136,30 +82,39 @@ def run_meta(cfg: DictConfig) -> dict[str, Any]:
     }
 
 
+def train_job(cfg: DictConfig, batch: ArenaBatch, agent: Agent, config: Any) -> TrainJob:
+    """The agent's training run on the configured arena."""
+    specs = {key: container(cfg[key]) for key in ("arena", "robot", "rf")}
+    return TrainJob(
+        config=config,
+        env=batch,
+        seed=int(cfg.seed),
+        out_dir=Path(cfg.out_dir),
+        model_file=agent.model_file("train"),
+        meta={**run_meta(cfg), **agent.meta(config, batch.robot.n_sensors)},
+        specs=specs,
+        parallel=container(cfg.parallel),
+        resume=bool(cfg.resume),
+    )
+
+
 def train_and_write(
-    cfg: DictConfig, batch: ArenaBatch, disc: Discretiser | None, agent: Any
+    cfg: DictConfig, batch: ArenaBatch, agent: Agent, config: Any
 ) -> dict[str, float]:
     """Train, evaluate and write every artefact of one run into ``out_dir``."""
     out = Path(cfg.out_dir)
     name = f"{cfg.arena.name}/{cfg.agent.name}/seed {cfg.seed}"
+    states = agent.states(config, batch.robot.n_sensors)
     log.info(
         "training %s: %d steps, K=%d copies, %s",
         name,
-        agent.total_steps,
+        config.total_steps,
         batch.copies,
-        f"{disc.n_states} states" if disc else "neural Q",
+        f"{states.n_states} states" if states else "raw observations",
     )
-    if disc is None:
-        from pipeline.agents.dqn_stage import train_dqn_run
-
-        policy, result, extra = train_dqn_run(cfg, batch, agent, run_meta(cfg))
-    else:
-        result = train(cfg, batch, disc, agent)
-        policy, extra = greedy_policy(result.q, disc), {}
-        meta = {**run_meta(cfg), "discretisation": disc.to_dict()}
-        save_npz(out / "q_table.npz", meta, q=result.q)
+    result: Trained = agent.train(train_job(cfg, batch, agent, config))
     t0 = time.perf_counter()
-    ev = evaluate(batch, policy, eval_starts(batch, cfg), record=int(cfg.eval.trajectories))
+    ev = evaluate(batch, result.q.act, eval_starts(batch, cfg), record=int(cfg.eval.trajectories))
     metrics = {
         **ev.metrics(),
         "train/steps": float(result.steps),
@@ -167,7 +122,7 @@ def train_and_write(
         "train/wall_s": result.wall_s,
         "eval/wall_s": time.perf_counter() - t0,
         "perf/steps_per_s": result.steps / result.wall_s,
-        **extra,
+        **result.extra,
     }
     save_csv(out / "learning_curve.csv", result.history)
     save_figure(out / "learning_curve.png", learning_curve_figure(result.history, name))
@@ -186,12 +141,9 @@ def train_and_write(
 
 def run(cfg: DictConfig) -> dict[str, float]:
     """One training job: validate everything first, then train inside an MLflow run."""
-    batch, disc, agent = build(cfg)  # config, layout and RF errors stop us here
+    batch, agent, config = build(cfg)  # config, layout and RF errors stop us here
     try:
-        check_tracking(cfg.tracking)  # a dead tracking server too, before any work
-        with tracked_run(cfg.tracking, cfg) as tracker:
-            metrics = train_and_write(cfg, batch, disc, agent)
-            tracker.log_outputs(Path(cfg.out_dir))
+        metrics = tracked_stage(lambda c: train_and_write(c, batch, agent, config), "train")(cfg)
     finally:
         batch.close()
     write_job_summary(cfg, metrics)

@@ -16,9 +16,9 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
-from pipeline.agents.evaluate import evaluate
-from pipeline.agents.policies import load_policy
+from pipeline.agents import registry
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
+from pipeline.arena.evaluate import evaluate
 from pipeline.config import load_group
 from pipeline.io import save_csv, save_figure, save_json
 from pipeline.plots import transfer_figure
@@ -59,7 +59,10 @@ def transfer_rows(cfg: DictConfig) -> list[dict[str, Any]]:
         for arena in cfg.study.arenas
     }
     arenas = {name: load_group("arena", name) for name in targets(cfg)}  # unknown: fail now
-    policies = {key: load_policy(path) for key, path in sources.items()}  # missing: fail now
+    policies = {  # missing: fail now
+        (agent, arena): registry.load_model(registry.get(agent), path)
+        for (agent, arena), path in sources.items()
+    }
     same_robot(policies)
     batches: dict[str, tuple[ArenaBatch, np.ndarray]] = {}  # per target: batch, its starts
     rows = []
@@ -73,7 +76,7 @@ def transfer_rows(cfg: DictConfig) -> list[dict[str, Any]]:
                     )
                     batches[evaluated_in] = batch, starts
                 batch, starts = batches[evaluated_in]
-                ev = evaluate(batch, policy, starts, record=0)
+                ev = evaluate(batch, policy.act, starts, record=0)
                 rows.append(
                     {
                         "agent": agent,

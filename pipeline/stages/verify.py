@@ -1,9 +1,9 @@
 """Verify Hypothesis 2 on an arena: ``python -m pipeline.stages.verify``.
 
 ``python -m pipeline.stages.verify arena=obstacles skill=near_obstacle seed=0`` reads
-pi_M (``train_dir/q_table.npz``), the skill RF and experience (``extract_dir``) and pi_M'
-for each rule (``retrain_dirs``), and writes ``verify.json`` (the metrics of
-:func:`verify_metrics`) and ``verify.md`` (a table) into ``out_dir``.
+pi_M (the train stage's model in ``train_dir``), the experience of the extract stage
+(``extract_dir``) and pi_M' for each rule (``retrain_dirs``), and writes ``verify.json``
+(the metrics of :func:`verify_metrics`) and ``verify.md`` (a table) into ``out_dir``.
 
 Metrics (``skill/`` namespace; ``<rule>`` is ``paper`` or ``exit_value``):
 
@@ -36,75 +36,54 @@ import numpy as np
 from omegaconf import DictConfig
 
 import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
-from pipeline.agents.evaluate import evaluate
+from pipeline.agents.base import QFunction
+from pipeline.arena.evaluate import evaluate
 from pipeline.io import atomic_path, save_json
-from pipeline.mdp import RULES
-from pipeline.skills.artefacts import (
+from pipeline.mdp.rules import RULE_NAMES, exit_rule
+from pipeline.skills.experience import Experience, record_rollouts
+from pipeline.skills.verification import composite_policy
+from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.stages.skill_inputs import (
     Parts,
-    PolicyM,
     arena_batch,
     load_checked,
     load_pi_m,
     load_pi_skill,
     parts,
 )
-from pipeline.skills.experience import Experience, record_rollouts
-from pipeline.skills.verification import (
-    agreement_pair,
-    composite_policy,
-    exact_check,
-    policy_agreement_pair,
-)
-from pipeline.stages import run_or_exit, tracked_stage
 
 log = logging.getLogger(__name__)
 
 
 def load_inputs(
     p: Parts, cfg: DictConfig
-) -> tuple[PolicyM, Experience, dict[str, PolicyM], PolicyM | None]:
+) -> tuple[QFunction, Experience, dict[str, QFunction], QFunction | None]:
     """pi_M, its experience, pi_M' per rule and the optional reference pi_M, all checked."""
     pi_m = load_pi_m(p, cfg, cfg.train_dir)
     path = Path(cfg.extract_dir) / "experience.npz"
     _, data = load_checked(path, p.meta(cfg), tuple(f.name for f in fields(Experience)))
     exp = Experience.from_arrays(data)
     rules = list(cfg.retrain_dirs)
-    unknown = sorted(set(rules) - set(RULES))
-    if unknown or not rules:
-        raise ValueError(f"retrain_dirs must map rules of {RULES} to directories, got {rules}")
+    if not rules:
+        raise ValueError(f"retrain_dirs must map rules of {RULE_NAMES} to directories, got {rules}")
+    for rule in rules:
+        exit_rule(rule)  # an unknown rule: refused here
     pi_skill = {rule: load_pi_skill(p, cfg, rule, cfg.retrain_dirs[rule]) for rule in rules}
     ref = load_pi_m(p, cfg, cfg.reference_train_dir) if cfg.get("reference_train_dir") else None
     return pi_m, exp, pi_skill, ref
-
-
-def learned_agreement(
-    pi_m: PolicyM, other: PolicyM, uniform: Experience, visits: Experience
-) -> dict[str, float]:
-    """``agreement_uniform`` / ``agreement_visited`` of ``other`` with pi_M on the skill.
-
-    ``uniform``: the skill transitions of pi_M's experience; ``visits``: those of greedy
-    pi_M's runs. Tabular: greedy actions of the Q-tables over the distinct skill states of
-    ``uniform`` / per visit (ties within the tolerance of :func:`pipeline.mdp.agreement`
-    agree). DQN: greedy actions of the networks over the observations of each.
-    """
-    if pi_m.q is not None:
-        return agreement_pair(pi_m.q, other.q, uniform.s, visits.s)
-    return policy_agreement_pair(pi_m.greedy, other.greedy, uniform.obs, visits.obs)
 
 
 def verify_metrics(cfg: DictConfig) -> dict[str, float]:
     """Every ``skill/*`` metric of one arena x skill (the hook for experiment tracking)."""
     p = parts(cfg)
     pi_m, exp, pi_skill, ref = load_inputs(p, cfg)
-    in_skill = pi_m.exits.in_skill
+    in_skill = pi_m.exits(p.skill).in_skill
     batch = arena_batch(cfg)
     try:
         starts = batch.sample_starts(np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes))
-        greedy_exp, greedy_ev = record_rollouts(batch, p.disc, pi_m.greedy, starts)
+        greedy_exp, greedy_ev = record_rollouts(batch, p.states, pi_m.act, starts)
         composite = {
-            rule: evaluate(
-                batch, composite_policy(in_skill, pi.greedy, pi_m.greedy), starts, record=0
-            )
+            rule: evaluate(batch, composite_policy(in_skill, pi.act, pi_m.act), starts, record=0)
             for rule, pi in pi_skill.items()
         }
     finally:
@@ -115,19 +94,18 @@ def verify_metrics(cfg: DictConfig) -> dict[str, float]:
         "skill/pi_m_visit_fraction": float(len(visits) / max(len(greedy_exp), 1)),
         "skill/experience_steps": float(len(exp)),
     }
-    if p.neural:
+    if p.states is None:
         metrics["skill/observations"] = float(len(uniform))
     else:
         metrics["skill/states"] = float(len(np.unique(uniform.s)))
     for rule, pi in pi_skill.items():
-        for key, value in learned_agreement(pi_m, pi, uniform, visits).items():
+        for key, value in pi_m.agreement(pi, uniform, visits).items():
             metrics[f"skill/{rule}/{key}"] = value
         metrics[f"skill/{rule}/composite_success"] = float(composite[rule].success.mean())
-    if not p.neural:
-        exact = exact_check(exp, p.skill_mask, pi_m.q, p.agent.gamma, visits.s)
-        metrics.update({f"skill/exact/{key}": value for key, value in exact.items()})
+    exact = pi_m.model_check(p.skill, exp, visits)
+    metrics.update({f"skill/exact/{key}": value for key, value in exact.items()})
     if ref is not None:
-        for key, value in learned_agreement(pi_m, ref, uniform, visits).items():
+        for key, value in pi_m.agreement(ref, uniform, visits).items():
             metrics[f"skill/baseline/{key}"] = value
     return metrics
 
@@ -138,7 +116,7 @@ def _cell(value: float) -> str:
 
 def markdown(metrics: dict[str, float], title: str) -> str:
     """``verify.md``: one row per rule, learned and exact figures side by side."""
-    rules = [r for r in RULES if f"skill/{r}/agreement_visited" in metrics]
+    rules = [r for r in RULE_NAMES if f"skill/{r}/agreement_visited" in metrics]
     get = metrics.get
     lines = [
         f"# {title}",

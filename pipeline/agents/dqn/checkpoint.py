@@ -1,10 +1,10 @@
 """DQN checkpoints: the whole training state in ``out_dir/checkpoint.pt`` (atomic writes).
 
-Saved: frame and gradient-step counters (:class:`~pipeline.agents.dqn_train.LoopState`),
+Saved: frame and gradient-step counters (:class:`~pipeline.agents.dqn.loop.LoopState`),
 network and target network (the ``DQNLoss`` state), Adam state, the epsilon module, the
 replay buffer contents (``checkpoint.replay``), torch's RNG, the learning curve, the
 policy-selection state and the run's config record. Not saved: the running episodes
-(see :mod:`pipeline.agents.dqn_train`).
+(see :mod:`pipeline.agents.dqn.loop`).
 """
 
 import logging
@@ -14,8 +14,9 @@ from typing import Any
 
 import torch
 
-from pipeline.agents.dqn import DQNConfig, Learner
-from pipeline.agents.tabular import Curve, Selector
+from pipeline.agents.common import Curve, SnapshotSelector
+from pipeline.agents.dqn.config import DQNConfig
+from pipeline.agents.dqn.parts import Learner
 from pipeline.io import atomic_path
 
 log = logging.getLogger(__name__)
@@ -29,7 +30,7 @@ def save_checkpoint(
     cfg: DQNConfig,
     state: Any,
     curve: Curve,
-    selector: Selector,
+    selector: SnapshotSelector,
     meta: Mapping[str, Any],
 ) -> None:
     """Write the whole training state to ``path`` atomically (see the module docstring)."""
@@ -39,7 +40,7 @@ def save_checkpoint(
         "loss": learner.loss.state_dict(),
         "optim": learner.optim.state_dict(),
         "egreedy": learner.egreedy.state_dict(),
-        "buffer": learner.buffer.state_dict() if cfg.checkpoint_replay else None,
+        "buffer": learner.buffer.state_dict() if cfg.checkpoint.replay else None,
         "torch_rng": torch.get_rng_state(),
         "history": curve.history,
         "wall_s": curve.elapsed(),
@@ -74,7 +75,7 @@ def load_checkpoint(
     path: Path,
     learner: Learner,
     curve: Curve,
-    selector: Selector,
+    selector: SnapshotSelector,
     meta: Mapping[str, Any],
 ) -> dict[str, Any]:
     """Restore what :func:`save_checkpoint` wrote into fresh learner parts.

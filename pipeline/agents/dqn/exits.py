@@ -20,12 +20,11 @@ import torch
 
 from pipeline.arena.torchrl_env import ObsTransform
 from pipeline.skills.predicate import Skill
-from pipeline.skills.rf import exit_reward
 
 
 @dataclass(frozen=True, eq=False)
 class NetSkillRF:
-    """:class:`~pipeline.skills.rf.ExitRF` of a frozen Q-network.
+    """:class:`~pipeline.skills.rf.ExitRF` of a frozen Q-network (rules read ``q_sa``, ``value``).
 
     Attributes:
         skill: The skill predicate (on raw observations).
@@ -57,19 +56,11 @@ class NetSkillRF:
         """Bool (n,): the skill predicate on raw observations."""
         return self.skill.holds(obs)
 
-    def reward(
-        self,
-        rule: str,
-        obs: np.ndarray,
-        a: np.ndarray,
-        r: np.ndarray,
-        obs_next: np.ndarray,
-        terminated: np.ndarray,
-    ) -> np.ndarray:
-        """The exit reward of ``rule`` for transitions ``obs, a -> obs_next``."""
+    def q_sa(self, obs: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``Q_theta(o, a)`` per transition, in the units of eq. 1."""
         a = np.asarray(a, dtype=np.int64)
-        if rule == "paper":
-            q_sa, v_next = self.q(obs)[np.arange(len(a)), a], np.zeros(len(a))
-        else:
-            q_sa, v_next = np.zeros(len(a)), self.q(obs_next).max(axis=1)
-        return exit_reward(rule, q_sa, r, v_next, terminated, self.gamma)
+        return self.q(obs)[np.arange(len(a)), a]
+
+    def value(self, obs: np.ndarray) -> np.ndarray:
+        """``max_a Q_theta(o, a)`` per observation, in the units of eq. 1."""
+        return self.q(obs).max(axis=1)

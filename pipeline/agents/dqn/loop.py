@@ -2,7 +2,7 @@
 
 One straight loop (:func:`learn`) over an experience *source*: :class:`LocalSource` (a
 TorchRL ``Collector`` over the batched env in this process, ``parallel.workers=0``) or
-:class:`~pipeline.agents.dqn_ray.RaySource` (W Ray workers, each a ``Collector`` over its
+:class:`~pipeline.agents.dqn.ray_source.RaySource` (W Ray workers, each a ``Collector`` over its
 own env). Per batch of ``ticks_per_batch x K`` frames (x W): the epsilon schedule advances
 by the frames collected, the transitions go into the replay buffer, and once
 ``buffer.warmup_frames`` are stored one gradient step (double DQN, smooth-L1, reward scaled
@@ -33,19 +33,19 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
-from pipeline.agents.dqn import (
-    DQNConfig,
+from pipeline.agents.common import Curve, SnapshotSelector, linear_schedule
+from pipeline.agents.dqn.checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
+from pipeline.agents.dqn.config import DQNConfig
+from pipeline.agents.dqn.parts import (
     Learner,
     make_collector,
     make_learner,
     make_qnet,
     net_policy,
+    seed_of,
 )
-from pipeline.agents.dqn_checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
-from pipeline.agents.evaluate import Policy
-from pipeline.agents.qlearning import linear_schedule
-from pipeline.agents.tabular import Curve, Selector
 from pipeline.arena.episodes import ArenaBatch
+from pipeline.arena.evaluate import Policy
 from pipeline.arena.torchrl_env import ArenaTorchEnv, ObsTransform
 
 log = logging.getLogger(__name__)
@@ -77,11 +77,11 @@ class DQNResult:
     replay_size: int = 0  # transitions in the replay buffer at the end
 
 
-class NetSelector(Selector):
-    """Policy selection over network snapshots (state dicts) instead of Q-tables."""
+class NetSelector(SnapshotSelector):
+    """Policy selection over network snapshots (state dicts)."""
 
     def __init__(self, batch: ArenaBatch | None, net: torch.nn.Module, starts: np.ndarray):
-        super().__init__(batch, None, starts)  # type: ignore[arg-type]
+        super().__init__(batch, starts)
         self.net, self.transform = net, ObsTransform.for_batch(batch) if batch else None
 
     def policy(self, q: Any) -> Policy:
@@ -114,11 +114,11 @@ class LocalSource:
 def grad_step(learner: Learner, cfg: DQNConfig) -> float:
     """One Adam step on a replay sample, then a soft target update; returns the loss."""
     sample = learner.buffer.sample()
-    sample.set(("next", "reward"), sample.get(("next", "reward")) * cfg.loss_reward_scale)
+    sample.set(("next", "reward"), sample.get(("next", "reward")) * cfg.loss.reward_scale)
     loss = learner.loss(sample)["loss"]
     learner.optim.zero_grad()
     loss.backward()
-    torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), cfg.optim_max_grad_norm)
+    torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), cfg.optim.max_grad_norm)
     learner.optim.step()
     learner.target.step()
     return float(loss.detach())
@@ -134,14 +134,14 @@ def store(data: TensorDictBase, learner: Learner, cfg: DQNConfig, curve: Curve) 
         data.get(("next", "reward")).reshape(-1)[done].tolist(),
         data.get(("next", "reached")).reshape(-1)[done].tolist(),
     )
-    keys = KEYS + N_STEP_KEYS if cfg.loss_n_steps > 1 else KEYS
+    keys = KEYS + N_STEP_KEYS if cfg.loss.n_steps > 1 else KEYS
     learner.buffer.extend(data.select(*keys).reshape(-1))
     return data.numel()
 
 
 def learn_from_replay(learner: Learner, cfg: DQNConfig, state: "LoopState", frames: int) -> None:
     """The gradient steps that ``frames`` new frames are owed (one per frames_per_grad_step)."""
-    state.owed += frames / cfg.collector_frames_per_grad_step
+    state.owed += frames / cfg.collector.frames_per_grad_step
     t0 = time.perf_counter()
     losses = [grad_step(learner, cfg) for _ in range(int(state.owed))]
     state.learn_s += time.perf_counter() - t0
@@ -178,14 +178,14 @@ def learn(
     net = learner.net
     while state.frames < cfg.total_steps:
         eps = linear_schedule(
-            cfg.collector_epsilon_start,
-            cfg.collector_epsilon_end,
-            state.frames / cfg.collector_epsilon_frames,
+            cfg.collector.epsilon_start,
+            cfg.collector.epsilon_end,
+            state.frames / cfg.collector.epsilon_frames,
         )
         learner.egreedy.eps.fill_(eps)
         n = store(source.next(learner), learner, cfg, curve)
         state.frames += n
-        if len(learner.buffer) >= cfg.buffer_warmup_frames:
+        if len(learner.buffer) >= cfg.buffer.warmup_frames:
             learn_from_replay(learner, cfg, state, n)
         last = state.frames >= cfg.total_steps
         if cfg.select_episodes and (
@@ -194,14 +194,14 @@ def learn(
             state.last_select = state.frames
             state.greedy = selector.offer(net, state.frames)
         before = len(curve.history)
-        curve.point(state.frames, eps, cfg.optim_lr, state.greedy, force=last)
+        curve.point(state.frames, eps, cfg.optim.lr, state.greedy, force=last)
         if len(curve.history) > before:
             curve.history[-1].update(
                 {"train/loss": state.loss, "train/grad_steps": float(state.grad_steps)}
             )
         if (
-            cfg.checkpoint_every_steps
-            and state.frames - state.last_checkpoint >= cfg.checkpoint_every_steps
+            cfg.checkpoint.every_steps
+            and state.frames - state.last_checkpoint >= cfg.checkpoint.every_steps
             and not last
         ):
             state.last_checkpoint = state.frames
@@ -218,7 +218,7 @@ def learn(
         replay_size=len(learner.buffer),
     )
     if selector.best_q is not None:
-        final = make_qnet(net[0].in_features, net[-1].out_features, cfg.network_hidden)
+        final = make_qnet(net[0].in_features, net[-1].out_features, cfg.network.hidden)
         final.load_state_dict(selector.best_q)
         result.net, result.selected_step = final, selector.best_step
         log.info(
@@ -291,7 +291,7 @@ def train_dqn(
             env.set_seed(seed_of(env_seed))
             source: Any = LocalSource(env, learner, cfg)
         else:
-            from pipeline.agents.dqn_ray import RaySource
+            from pipeline.agents.dqn.ray_source import RaySource
             from pipeline.parallel import ray_session
 
             stack.enter_context(ray_session(parallel))
@@ -301,8 +301,3 @@ def train_dqn(
         result = learn(source, learner, cfg, selector, out, state, curve, meta or {})
     (out / CHECKPOINT).unlink(missing_ok=True)
     return result
-
-
-def seed_of(entropy: list[int]) -> int:
-    """One 31-bit seed from a list of integers (``numpy.random.SeedSequence``)."""
-    return int(np.random.SeedSequence(entropy).generate_state(1)[0] % 2**31)

@@ -1,14 +1,14 @@
-"""Neural Q-learning (DQN) parts: the validated config, TorchRL factories, the saved network.
+"""Neural Q-learning (DQN) parts: TorchRL factories and the saved network.
 
-The training loop is :mod:`pipeline.agents.dqn_train`; this module holds what others need
-without it: :class:`DQNConfig` (``conf/agent/dqn.yaml``, value ranges checked before any
-work), :func:`make_qnet` / :func:`make_learner` (TorchRL ``MLP``, ``QValueActor``,
+The training loop is :mod:`pipeline.agents.dqn.loop`, the config
+:mod:`pipeline.agents.dqn.config`; this module holds what others need without the loop:
+:func:`make_qnet` / :func:`make_learner` (TorchRL ``MLP``, ``QValueActor``,
 ``EGreedyModule``, ``DQNLoss``, ``SoftUpdate``, ``ReplayBuffer(LazyTensorStorage)``), and
 the public artefact ``q_net.pt`` with :func:`save_q_net` / :func:`load_dqn_policy`.
 """
 
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -19,118 +19,13 @@ from torchrl.data import Categorical, Composite, LazyTensorStorage, ReplayBuffer
 from torchrl.modules import MLP, EGreedyModule, QValueActor
 from torchrl.objectives import DQNLoss, SoftUpdate
 
-from pipeline.agents.evaluate import Policy
+from pipeline.agents.dqn.config import DQNConfig
+from pipeline.arena.evaluate import Policy
 from pipeline.arena.torchrl_env import ObsTransform
 from pipeline.io import atomic_path
 
 #: The network artefact of a DQN training run (in its ``out_dir``).
 Q_NET = "q_net.pt"
-LOSS_FUNCTIONS = ("l1", "l2", "smooth_l1")
-
-
-@dataclass(frozen=True)
-class DQNConfig:
-    """``conf/agent/dqn.yaml``, flattened (``buffer.size`` -> ``buffer_size``) and checked."""
-
-    total_steps: int
-    gamma: float
-    torch_threads: int
-    network_hidden: tuple[int, ...]
-    buffer_size: int
-    buffer_batch_size: int
-    buffer_warmup_frames: int
-    loss_double_dqn: bool
-    loss_loss_function: str
-    loss_reward_scale: float
-    loss_target_tau: float
-    loss_n_steps: int
-    optim_lr: float
-    optim_max_grad_norm: float
-    collector_ticks_per_batch: int
-    collector_frames_per_grad_step: int
-    collector_epsilon_start: float
-    collector_epsilon_end: float
-    collector_epsilon_frames: int
-    checkpoint_every_steps: int
-    checkpoint_replay: bool
-    log_every_steps: int
-    progress_every_s: float
-    select_every_steps: int
-    select_episodes: int
-
-    def __post_init__(self) -> None:
-        positive = (
-            "total_steps",
-            "torch_threads",
-            "buffer_size",
-            "buffer_batch_size",
-            "optim_lr",
-            "optim_max_grad_norm",
-            "collector_ticks_per_batch",
-            "collector_frames_per_grad_step",
-            "collector_epsilon_frames",
-            "loss_reward_scale",
-            "loss_n_steps",
-        )
-        for name in positive:
-            _require(getattr(self, name) > 0, name, "must be > 0", getattr(self, name))
-        for name in ("buffer_warmup_frames", "checkpoint_every_steps", "log_every_steps"):
-            _require(getattr(self, name) >= 0, name, "must be >= 0", getattr(self, name))
-        for name in ("select_every_steps", "select_episodes"):
-            _require(getattr(self, name) >= 0, name, "must be >= 0", getattr(self, name))
-        _require(0 <= self.gamma < 1, "gamma", "must be in [0, 1)", self.gamma)
-        _require(
-            0 < self.loss_target_tau <= 1,
-            "loss_target_tau",
-            "must be in (0, 1]",
-            self.loss_target_tau,
-        )
-        for name in ("collector_epsilon_start", "collector_epsilon_end"):
-            _require(0 <= getattr(self, name) <= 1, name, "must be in [0, 1]", getattr(self, name))
-        _require(
-            self.collector_epsilon_end <= self.collector_epsilon_start,
-            "collector_epsilon_end",
-            "must be <= agent.collector.epsilon_start",
-            self.collector_epsilon_end,
-        )
-        _require(
-            self.loss_loss_function in LOSS_FUNCTIONS,
-            "loss_loss_function",
-            f"must be one of {', '.join(LOSS_FUNCTIONS)}",
-            self.loss_loss_function,
-        )
-        _require(
-            len(self.network_hidden) > 0 and min(self.network_hidden) > 0,
-            "network_hidden",
-            "must list positive layer widths",
-            list(self.network_hidden),
-        )
-
-    @classmethod
-    def from_dict(cls, agent: Mapping[str, Any]) -> "DQNConfig":
-        """Read an agent mapping (its nested blocks); other keys (``name``) are ignored."""
-        values: dict[str, Any] = {}
-        for f in fields(cls):
-            block, _, key = f.name.partition("_")
-            node = agent.get(block) if isinstance(agent.get(block), Mapping) else None
-            raw = node[key] if node is not None and key in node else agent[f.name]
-            values[f.name] = tuple(int(x) for x in raw) if f.name == "network_hidden" else raw
-        return cls(**{k: _cast(cls, k, v) for k, v in values.items()})
-
-
-def _cast(cls: type, name: str, value: Any) -> Any:
-    kind = {f.name: f.type for f in fields(cls)}[name]
-    return value if kind in (tuple[int, ...], "tuple[int, ...]") else kind(value)
-
-
-def _require(ok: bool, name: str, what: str, value: Any) -> None:
-    if not ok:
-        block, _, key = name.partition("_")
-        dotted = f"{block}.{key}" if key and block in _BLOCKS else name
-        raise ValueError(f"agent.{dotted} {what}, got {value!r}")
-
-
-_BLOCKS = ("network", "buffer", "loss", "optim", "collector", "checkpoint")
 
 
 class NStep(torch.nn.Module):
@@ -172,9 +67,9 @@ def make_collector(env: Any, policy: Any, cfg: DQNConfig) -> Any:
     return Collector(
         env,
         policy,
-        frames_per_batch=cfg.collector_ticks_per_batch * env.batch_size[0],
+        frames_per_batch=cfg.collector.ticks_per_batch * env.batch_size[0],
         total_frames=-1,
-        postproc=NStep(cfg.gamma, cfg.loss_n_steps) if cfg.loss_n_steps > 1 else None,
+        postproc=NStep(cfg.gamma, cfg.loss.n_steps) if cfg.loss.n_steps > 1 else None,
         auto_register_policy_transforms=False,
     )
 
@@ -199,9 +94,9 @@ def make_explorer(actor: QValueActor, cfg: DQNConfig, n_actions: int) -> TensorD
     """The acting policy: the actor followed by an annealed ``EGreedyModule``."""
     egreedy = EGreedyModule(
         spec=Categorical(n_actions, dtype=torch.int64),
-        eps_init=float(cfg.collector_epsilon_start),
-        eps_end=float(cfg.collector_epsilon_end),
-        annealing_num_steps=cfg.collector_epsilon_frames,
+        eps_init=float(cfg.collector.epsilon_start),
+        eps_end=float(cfg.collector.epsilon_end),
+        annealing_num_steps=cfg.collector.epsilon_frames,
     )
     return TensorDictSequential(actor, egreedy)
 
@@ -226,25 +121,25 @@ class Learner:
 
 def make_learner(n_obs: int, n_actions: int, cfg: DQNConfig) -> Learner:
     """Build the TorchRL learner parts of one run (after ``torch.manual_seed``)."""
-    net = make_qnet(n_obs, n_actions, cfg.network_hidden)
+    net = make_qnet(n_obs, n_actions, cfg.network.hidden)
     actor = make_actor(net, n_actions)
     loss = DQNLoss(
         actor,
-        loss_function=cfg.loss_loss_function,
+        loss_function=cfg.loss.loss_function,
         delay_value=True,
-        double_dqn=cfg.loss_double_dqn,
+        double_dqn=cfg.loss.double_dqn,
     )
     loss.make_value_estimator(gamma=cfg.gamma)
     buffer = ReplayBuffer(
-        storage=LazyTensorStorage(cfg.buffer_size), batch_size=cfg.buffer_batch_size
+        storage=LazyTensorStorage(cfg.buffer.size), batch_size=cfg.buffer.batch_size
     )
     return Learner(
         net,
         actor,
         make_explorer(actor, cfg, n_actions),
         loss,
-        SoftUpdate(loss, tau=cfg.loss_target_tau),
-        torch.optim.Adam(loss.parameters(), lr=cfg.optim_lr),
+        SoftUpdate(loss, tau=cfg.loss.target_tau),
+        torch.optim.Adam(loss.parameters(), lr=cfg.optim.lr),
         buffer,
     )
 
@@ -299,3 +194,8 @@ def load_dqn(train_dir: str | Path) -> tuple[Policy, dict[str, Any]]:
 def load_dqn_policy(train_dir: str | Path) -> Policy:
     """The greedy policy of the DQN trained in ``train_dir``: raw obs (n, 11) -> actions (n,)."""
     return load_dqn(train_dir)[0]
+
+
+def seed_of(entropy: list[int]) -> int:
+    """One 31-bit seed from a list of integers (``numpy.random.SeedSequence``)."""
+    return int(np.random.SeedSequence(entropy).generate_state(1)[0] % 2**31)

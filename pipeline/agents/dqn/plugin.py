@@ -1,64 +1,158 @@
-"""The DQN side of the train stage: train, write ``q_net.pt``, hand back the greedy policy.
+"""The DQN agent (``agent=dqn``): neural Q-learning on raw observations with TorchRL.
 
-``q_net.pt`` (read by :func:`pipeline.agents.dqn.load_dqn_policy`) holds the selected
-network's state dict and ``meta``: the arena, robot, RF and agent config of the run, its
-seed, the observation transform and the network shape (``n_obs``, ``n_actions``,
-``hidden``).
+Model file ``q_net.pt`` (train, retrain; read by :func:`pipeline.agents.dqn.parts.load_q_net`):
+the selected network's state dict and ``meta``: the run's config record, the observation
+transform and the network shape (``n_obs``, ``n_actions``, ``hidden``). R' of a skill is
+the frozen network of pi_M, kept as the extract stage's own ``q_net.pt``
+(:class:`~pipeline.agents.dqn.exits.NetSkillRF`).
 """
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig
+import numpy as np
+import torch
 
-from pipeline.agents.dqn import Q_NET, DQNConfig, net_policy, save_q_net
-from pipeline.agents.dqn_train import DQNResult, train_dqn
-from pipeline.agents.evaluate import Policy
-from pipeline.arena.episodes import ArenaBatch
+from pipeline.agents.base import Trained, TrainJob
+from pipeline.agents.dqn.checkpoint import check_resume
+from pipeline.agents.dqn.config import DQNConfig
+from pipeline.agents.dqn.exits import NetSkillRF
+from pipeline.agents.dqn.loop import train_dqn
+from pipeline.agents.dqn.parts import Q_NET, load_q_net, net_policy, save_q_net
 from pipeline.arena.torchrl_env import ObsTransform
-from pipeline.config import container
+from pipeline.skills.experience import Experience
+from pipeline.skills.predicate import Skill
+from pipeline.skills.verification import policy_agreement_pair
+
+#: What the frozen network of R' keeps of its train stage's meta (the agent it was trained
+#: with, too: its reward scale).
+NET_KEYS = ("obs_transform", "n_obs", "n_actions", "hidden", "agent")
+#: The MLflow model name of a logged network.
+MODEL_NAME = "q_net"
 
 
-def train_dqn_run(
-    cfg: DictConfig,
-    batch: ArenaBatch,
-    agent: DQNConfig,
-    meta: Mapping[str, Any],
-    make_batch: Callable[[int], Any] | None = None,
-) -> tuple[Policy, DQNResult, dict[str, float]]:
-    """Train (``parallel.workers`` Ray workers or none), save ``q_net.pt``; the policy + metrics.
+class NetQ:
+    """A Q-network as a :class:`~pipeline.agents.base.QFunction` (raw observations in)."""
 
-    ``make_batch`` (see :func:`~pipeline.agents.dqn_train.train_dqn`) collects from another
-    environment than the configured arena, e.g. the skill MDP M'. A config without
-    ``resume`` or ``parallel`` (the retrain stage's) trains from scratch in this process.
-    """
-    out = Path(cfg.out_dir)
-    specs = {key: container(cfg[key]) for key in ("arena", "robot", "rf")}
-    result = train_dqn(
-        agent,
-        batch,
-        specs,
-        int(cfg.seed),
-        out,
-        bool(cfg.get("resume", False)),
-        container(cfg.parallel) if "parallel" in cfg else None,
-        meta,
-        make_batch,
-    )
-    transform = ObsTransform.for_batch(batch)
-    net_meta = {
-        **meta,
-        "obs_transform": transform.to_dict(),
-        "n_obs": 2 + batch.robot.n_sensors,
-        "n_actions": batch.robot.n_actions,
-        "hidden": list(agent.network_hidden),
-    }
-    save_q_net(out / Q_NET, result.net, net_meta)
-    extra = {
-        "train/grad_steps": float(result.grad_steps),
-        "train/replay_size": float(result.replay_size),
-        "perf/grad_steps_per_s": result.grad_steps / max(result.learn_s, 1e-9),
-        "perf/learn_share": result.learn_s / max(result.wall_s, 1e-9),
-    }
-    return net_policy(result.net, transform), result, extra
+    def __init__(self, net: torch.nn.Module, meta: Mapping[str, Any]):
+        trained = DQNConfig.from_dict(meta["agent"])
+        self.net, self.meta = net, dict(meta)
+        self.transform = ObsTransform.from_dict(meta["obs_transform"])
+        self.gamma, self.reward_scale = trained.gamma, trained.loss.reward_scale
+        self.act = net_policy(net, self.transform)
+
+    def exits(self, skill: Skill) -> NetSkillRF:
+        """R' of ``skill``: this network, frozen."""
+        return NetSkillRF(skill, self.net, self.transform, self.gamma, self.reward_scale)
+
+    def agreement(self, other: Any, uniform: Experience, visits: Experience) -> dict[str, float]:
+        """Greedy actions of the two policies over the skill observations."""
+        return policy_agreement_pair(self.act, other.act, uniform.obs, visits.obs)
+
+    def model_check(self, skill: Skill, exp: Experience, visits: Experience) -> dict[str, float]:
+        """None: raw observations give no finite model of M."""
+        return {}
+
+
+class DQNAgent:
+    """:class:`~pipeline.agents.base.Agent` of the DQN."""
+
+    name = "dqn"
+    schema = DQNConfig
+    rf_arrays: tuple[str, ...] = ()
+
+    def config(self, agent: Mapping[str, Any]) -> DQNConfig:
+        """``cfg.agent`` validated."""
+        return DQNConfig.from_dict(agent)
+
+    def model_file(self, stage: str) -> str:
+        """``q_net.pt``."""
+        return Q_NET
+
+    def states(self, config: DQNConfig, n_sensors: int) -> None:
+        """None: the DQN acts on raw observations."""
+        return None
+
+    def meta(self, config: DQNConfig, n_sensors: int) -> dict[str, Any]:
+        """Nothing beyond the run's config."""
+        return {}
+
+    def check_skill(self, config: DQNConfig, skill: Skill, n_sensors: int) -> None:
+        """Any skill predicate works on raw observations."""
+
+    def check_resume(self, out_dir: Path, resume: bool) -> None:
+        """``resume=true`` needs a checkpoint in ``out_dir``."""
+        check_resume(out_dir, resume)
+
+    def train(self, job: TrainJob) -> Trained:
+        """Train (in this process or with Ray collection workers) and write ``q_net.pt``."""
+        cfg, env = job.config, job.env
+        result = train_dqn(
+            cfg,
+            env,
+            job.specs,
+            job.seed,
+            job.out_dir,
+            job.resume,
+            job.parallel,
+            job.meta,
+            job.make_env,
+        )
+        net_meta = {
+            **job.meta,
+            "obs_transform": ObsTransform.for_batch(env).to_dict(),
+            "n_obs": 2 + env.robot.n_sensors,
+            "n_actions": env.robot.n_actions,
+            "hidden": list(cfg.network.hidden),
+        }
+        save_q_net(job.out_dir / job.model_file, result.net, net_meta)
+        extra = {
+            "train/grad_steps": float(result.grad_steps),
+            "train/replay_size": float(result.replay_size),
+            "perf/grad_steps_per_s": result.grad_steps / max(result.learn_s, 1e-9),
+            "perf/learn_share": result.learn_s / max(result.wall_s, 1e-9),
+        }
+        q = NetQ(result.net, net_meta)
+        return Trained(q, result.history, result.steps, result.selected_step, result.wall_s, extra)
+
+    def load(self, path: Path, stage: str) -> tuple[NetQ, dict[str, Any]]:
+        """A ``q_net.pt`` and its meta."""
+        net, meta = load_q_net(path.parent)
+        if int(meta["n_actions"]) != len(meta["robot"]["actions"]):
+            raise ValueError(f"{path}: the network has {meta['n_actions']} actions")
+        return NetQ(net, meta), meta
+
+    def freeze(
+        self, q: NetQ, skill: Skill, exits: Experience, out_dir: Path, meta: dict[str, Any]
+    ) -> dict[str, np.ndarray]:
+        """R' is pi_M's network: ``out_dir/q_net.pt`` under the extract stage's meta."""
+        save_q_net(out_dir / Q_NET, q.net, {**meta, **{k: q.meta[k] for k in NET_KEYS}})
+        return {}
+
+    def thaw(
+        self, path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], skill: Skill
+    ) -> tuple[NetQ, dict[str, Any]]:
+        """The frozen network beside ``skill_rf.npz``, and its meta."""
+        net_path = path.parent / Q_NET
+        if not net_path.is_file():
+            raise FileNotFoundError(
+                f"artefact {net_path} not found: run the extract stage with agent=dqn first"
+            )
+        return self.load(net_path, "extract")
+
+    def log_model(self, tracker: Any, out_dir: Path) -> None:
+        """``q_net.pt`` as an MLflow PyTorch model (normalised observations -> Q-values).
+
+        Its input example is the observation "light 2 m straight ahead, nothing in sensor
+        range" after the run's observation transform.
+        """
+        if not tracker.enabled or not (out_dir / Q_NET).is_file():
+            return
+        net, meta = load_q_net(out_dir)
+        transform = ObsTransform.from_dict(meta["obs_transform"])
+        raw = np.array([[2.0, 0.0] + [transform.sensor_range] * transform.n_sensors])
+        tracker.log_pytorch_model(net, MODEL_NAME, transform(raw))
+
+
+AGENT = DQNAgent()

@@ -1,11 +1,12 @@
 """Parallel DQN experience with the project's own Ray arena workers (``parallel=ray``).
 
-Choice: not TorchRL's ``RayCollector`` but the project's scheme of :mod:`pipeline.parallel`
-(one PyBullet client of K copies per Ray actor, CPUs reserved in one placement group, the
-same ``parallel.*`` keys). Each :class:`DQNWorker` runs a TorchRL ``Collector`` over its
-own :class:`~pipeline.arena.torchrl_env.ArenaTorchEnv` with its own copy of the acting
-policy (``QValueActor`` + ``EGreedyModule``). A round: the learner ``ray.put``s the
-network weights and epsilon once, every worker collects ``ticks_per_batch x K`` frames.
+Choice: not TorchRL's ``RayCollector`` but the project's scheme (one PyBullet client of K
+copies per Ray actor, CPUs reserved in one placement group by
+:func:`pipeline.parallel.start_actors`, the same ``parallel.*`` keys as the tabular
+agent). Each :class:`DQNWorker` runs a TorchRL ``Collector`` over its own
+:class:`~pipeline.arena.torchrl_env.ArenaTorchEnv` with its own copy of the acting policy
+(``QValueActor`` + ``EGreedyModule``). A round: the learner ``ray.put``s the network
+weights and epsilon once, every worker collects ``ticks_per_batch x K`` frames.
 
 Rounds are pipelined: as soon as round r arrives the learner starts round r+1 on the
 current weights and only then learns from round r, so collection (on the workers) and
@@ -14,27 +15,26 @@ order of operations is fixed, so a seed gives the same numbers.
 """
 
 from collections.abc import Mapping
-from dataclasses import asdict
 from typing import Any
 
 import ray
 import torch
+from omegaconf import OmegaConf
 from ray.exceptions import RayActorError
-from ray.util.placement_group import remove_placement_group
-from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
 from tensordict import TensorDictBase
 
-from pipeline.agents.dqn import (
-    DQNConfig,
+from pipeline.agents.dqn.config import DQNConfig
+from pipeline.agents.dqn.parts import (
     Learner,
     make_actor,
     make_collector,
     make_explorer,
     make_qnet,
+    seed_of,
 )
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.torchrl_env import ArenaTorchEnv
-from pipeline.parallel import reserve
+from pipeline.parallel import start_actors, stop_actors
 
 
 class DQNWorker:
@@ -48,17 +48,15 @@ class DQNWorker:
         num_threads: int,
     ):
         torch.set_num_threads(1)
-        from pipeline.agents.dqn_train import seed_of
-
         torch.manual_seed(seed_of([*seed, 1]))
-        cfg = DQNConfig(**agent)
+        cfg = DQNConfig.from_dict(agent)
         batch = make_arena_batch(
             specs["arena"], robot=specs["robot"], rf=specs["rf"], num_threads=num_threads
         )
         env = ArenaTorchEnv(batch)
         env.set_seed(seed_of(seed))
         n_actions = batch.robot.n_actions
-        self.net = make_qnet(2 + batch.robot.n_sensors, n_actions, cfg.network_hidden)
+        self.net = make_qnet(2 + batch.robot.n_sensors, n_actions, cfg.network.hidden)
         self.explorer = make_explorer(make_actor(self.net, n_actions), cfg, n_actions)
         self.collector = make_collector(env, self.explorer, cfg)
         self.batches = iter(self.collector)
@@ -80,19 +78,14 @@ class RaySource:
         seed: list[int],
         parallel: Mapping[str, Any],
     ):
-        workers, cpus = int(parallel["workers"]), float(parallel["cpus_per_worker"])
         self.timeout_s = float(parallel["round_timeout_s"])
-        self.group = reserve(workers, cpus)
-        agent = asdict(cfg)
-        self.actors = [
-            ray.remote(DQNWorker)
-            .options(
-                num_cpus=cpus,
-                scheduling_strategy=PlacementGroupSchedulingStrategy(self.group, i),
-            )
-            .remote(specs, agent, [*seed, i], int(parallel["ray_threads"]))
-            for i in range(workers)
-        ]
+        agent = OmegaConf.to_container(OmegaConf.structured(cfg))
+        self.group, self.actors = start_actors(
+            DQNWorker,
+            lambda i: (specs, agent, [*seed, i], int(parallel["ray_threads"])),
+            int(parallel["workers"]),
+            float(parallel["cpus_per_worker"]),
+        )
         self.pending: list[Any] | None = None
 
     def _launch(self, learner: Learner) -> list[Any]:
@@ -119,6 +112,4 @@ class RaySource:
 
     def close(self) -> None:
         """Stop the workers and give their CPUs back."""
-        for a in self.actors:
-            ray.kill(a)
-        remove_placement_group(self.group)
+        stop_actors(self.group, self.actors)

@@ -1,53 +1,19 @@
 """The tabular learner: epsilon-greedy Q-learning over one :class:`ArenaBatch`."""
 
 import logging
-import time
-from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from pipeline.agents.discretise import Discretiser
-from pipeline.agents.evaluate import Policy, evaluate
-from pipeline.agents.qlearning import epsilon_greedy, greedy, linear_schedule, q_update
+from pipeline.agents.common import Curve, SnapshotSelector
+from pipeline.agents.tabular.config import QLearningConfig
+from pipeline.agents.tabular.qlearning import epsilon_greedy, greedy, linear_schedule, q_update
+from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import ArenaBatch
+from pipeline.arena.evaluate import Policy
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class QLearningConfig:
-    """``conf/agent/qlearning.yaml``: schedules run linearly over ``total_steps``."""
-
-    total_steps: int
-    gamma: float
-    alpha_start: float
-    alpha_end: float
-    epsilon_start: float
-    epsilon_end: float
-    q_init: float
-    select_every_steps: int
-    select_episodes: int
-    log_every_steps: int
-    progress_every_s: float
-
-    def __post_init__(self) -> None:
-        if self.total_steps < 1:
-            raise ValueError(f"agent.total_steps must be >= 1, got {self.total_steps}")
-        if not 0 <= self.gamma < 1:
-            raise ValueError(f"agent.gamma must be in [0, 1), got {self.gamma}")
-        for key in ("alpha_start", "alpha_end", "epsilon_start", "epsilon_end"):
-            if not 0 <= getattr(self, key) <= 1:
-                raise ValueError(f"agent.{key} must be in [0, 1], got {getattr(self, key)}")
-        for key in ("select_every_steps", "select_episodes", "log_every_steps"):
-            if getattr(self, key) < 0:
-                raise ValueError(f"agent.{key} must be >= 0, got {getattr(self, key)}")
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "QLearningConfig":
-        """Pick this config's fields from an agent mapping (other keys are ignored)."""
-        return cls(**{f.name: f.type(d[f.name]) for f in fields(cls)})
 
 
 @dataclass
@@ -66,19 +32,12 @@ class TrainResult:
     wall_s: float = 0.0
 
 
-class Selector:
-    """Keeps the snapshot of Q whose greedy policy scores best on fixed validation starts.
-
-    Q-learning's greedy policy can swing between evaluations even late in a run (see
-    ARENA-NOTES); this is the policy-selection rule of the learner, the same in every
-    arena. Ties go to the later snapshot. The validation starts are drawn once from the
-    training seed, never from the evaluation seed.
-    """
+class Selector(SnapshotSelector):
+    """Policy selection over Q-table snapshots (see :class:`SnapshotSelector`)."""
 
     def __init__(self, batch: ArenaBatch | None, disc: Discretiser, starts: np.ndarray):
-        self.batch, self.disc, self.starts = batch, disc, starts
-        self.best_score, self.best_q, self.best_step = -1.0, None, 0
-        self.scores: list[tuple[int, float]] = []
+        super().__init__(batch, starts)
+        self.disc = disc
 
     def policy(self, q: Any) -> Policy:
         """The greedy policy of a snapshot (here a Q-table)."""
@@ -87,14 +46,6 @@ class Selector:
     def snapshot(self, q: Any) -> Any:
         """A copy of ``q`` that later learning does not change."""
         return q.copy()
-
-    def offer(self, q: Any, step: int) -> float:
-        """Score the greedy policy of ``q``; keep a copy if it is the best so far."""
-        score = float(evaluate(self.batch, self.policy(q), self.starts, record=0).success.mean())
-        self.scores.append((step, score))
-        if score >= self.best_score:
-            self.best_score, self.best_q, self.best_step = score, self.snapshot(q), step
-        return score
 
 
 @dataclass
@@ -237,58 +188,6 @@ def learn(
     else:
         result.selected_step = result.steps
     return result
-
-
-class Curve:
-    """The learning curve: one point per ``log_every_steps``, a progress line now and then."""
-
-    def __init__(self, cfg: QLearningConfig, total: int):
-        self.cfg, self.total = cfg, total
-        self.history: list[dict[str, float]] = []
-        self.returns: list[float] = []
-        self.successes: list[bool] = []
-        self.start = self.last_t = self.last_print = time.perf_counter()
-        self.last_step = 0
-
-    def elapsed(self) -> float:
-        """Seconds since the start."""
-        return time.perf_counter() - self.start
-
-    def episodes(self, returns: list[float], successes: list[bool]) -> None:
-        """Note finished training episodes."""
-        self.returns.extend(returns)
-        self.successes.extend(successes)
-
-    def point(self, steps: int, eps: float, alpha: float, greedy: float, force: bool) -> None:
-        """Add a curve point if one is due (or ``force``)."""
-        if steps - self.last_step < self.cfg.log_every_steps and not force:
-            return
-        now = time.perf_counter()
-        point = {
-            "step": float(steps),
-            "train/return": float(np.mean(self.returns)) if self.returns else 0.0,
-            "train/success_rate": float(np.mean(self.successes)) if self.successes else 0.0,
-            "train/episodes": float(len(self.returns)),
-            "train/greedy_success_rate": greedy,
-            "train/epsilon": eps,
-            "train/alpha": alpha,
-            "perf/steps_per_s": (steps - self.last_step) / max(now - self.last_t, 1e-9),
-        }
-        self.history.append(point)
-        self.returns, self.successes = [], []
-        self.last_step, self.last_t = steps, now
-        if now - self.last_print >= self.cfg.progress_every_s or force:
-            self.last_print = now
-            log.info(
-                "step %d/%d  %.0f steps/s  success %.2f  greedy %.2f  return %.1f  eps %.3f",
-                steps,
-                self.total,
-                point["perf/steps_per_s"],
-                point["train/success_rate"],
-                greedy,
-                point["train/return"],
-                eps,
-            )
 
 
 def train_qlearning(

@@ -2,10 +2,9 @@
 
 import numpy as np
 
+from pipeline.agents.common import linear_schedule
 
-def linear_schedule(start: float, end: float, fraction: float) -> float:
-    """Linear interpolation from ``start`` (fraction 0) to ``end`` (fraction >= 1)."""
-    return start + (end - start) * min(max(fraction, 0.0), 1.0)
+__all__ = ["epsilon_greedy", "greedy", "linear_schedule", "q_update"]
 
 
 def greedy(q_rows: np.ndarray) -> np.ndarray:

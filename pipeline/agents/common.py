@@ -1,0 +1,100 @@
+"""Parts every learner shares: schedules, the learning curve, policy selection."""
+
+import logging
+import time
+from typing import Any
+
+import numpy as np
+
+from pipeline.arena.evaluate import Policy, evaluate
+
+log = logging.getLogger(__name__)
+
+
+def linear_schedule(start: float, end: float, fraction: float) -> float:
+    """Linear interpolation from ``start`` (fraction 0) to ``end`` (fraction >= 1)."""
+    return start + (end - start) * min(max(fraction, 0.0), 1.0)
+
+
+class SnapshotSelector:
+    """Keeps the snapshot whose greedy policy scores best on fixed validation starts.
+
+    Q-learning's greedy policy can swing between evaluations even late in a run (see
+    ``docs/design.md``); this is the policy-selection rule of the learners, the same in
+    every arena. Ties go to the later snapshot. The validation starts are drawn once from
+    the training seed, never from the evaluation seed. Subclasses say what a snapshot is
+    (:meth:`policy`, :meth:`snapshot`).
+    """
+
+    def __init__(self, batch: Any, starts: np.ndarray):
+        self.batch, self.starts = batch, starts
+        self.best_score, self.best_q, self.best_step = -1.0, None, 0
+        self.scores: list[tuple[int, float]] = []
+
+    def policy(self, q: Any) -> Policy:
+        """The greedy policy of the learner's live state ``q``."""
+        raise NotImplementedError
+
+    def snapshot(self, q: Any) -> Any:
+        """A copy of ``q`` that later learning does not change."""
+        raise NotImplementedError
+
+    def offer(self, q: Any, step: int) -> float:
+        """Score the greedy policy of ``q``; keep a snapshot if it is the best so far."""
+        score = float(evaluate(self.batch, self.policy(q), self.starts, record=0).success.mean())
+        self.scores.append((step, score))
+        if score >= self.best_score:
+            self.best_score, self.best_q, self.best_step = score, self.snapshot(q), step
+        return score
+
+
+class Curve:
+    """The learning curve: one point per ``log_every_steps``, a progress line now and then."""
+
+    def __init__(self, cfg: Any, total: int):
+        self.cfg, self.total = cfg, total
+        self.history: list[dict[str, float]] = []
+        self.returns: list[float] = []
+        self.successes: list[bool] = []
+        self.start = self.last_t = self.last_print = time.perf_counter()
+        self.last_step = 0
+
+    def elapsed(self) -> float:
+        """Seconds since the start."""
+        return time.perf_counter() - self.start
+
+    def episodes(self, returns: list[float], successes: list[bool]) -> None:
+        """Note finished training episodes."""
+        self.returns.extend(returns)
+        self.successes.extend(successes)
+
+    def point(self, steps: int, eps: float, alpha: float, greedy: float, force: bool) -> None:
+        """Add a curve point if one is due (or ``force``)."""
+        if steps - self.last_step < self.cfg.log_every_steps and not force:
+            return
+        now = time.perf_counter()
+        point = {
+            "step": float(steps),
+            "train/return": float(np.mean(self.returns)) if self.returns else 0.0,
+            "train/success_rate": float(np.mean(self.successes)) if self.successes else 0.0,
+            "train/episodes": float(len(self.returns)),
+            "train/greedy_success_rate": greedy,
+            "train/epsilon": eps,
+            "train/alpha": alpha,
+            "perf/steps_per_s": (steps - self.last_step) / max(now - self.last_t, 1e-9),
+        }
+        self.history.append(point)
+        self.returns, self.successes = [], []
+        self.last_step, self.last_t = steps, now
+        if now - self.last_print >= self.cfg.progress_every_s or force:
+            self.last_print = now
+            log.info(
+                "step %d/%d  %.0f steps/s  success %.2f  greedy %.2f  return %.1f  eps %.3f",
+                steps,
+                self.total,
+                point["perf/steps_per_s"],
+                point["train/success_rate"],
+                greedy,
+                point["train/return"],
+                eps,
+            )

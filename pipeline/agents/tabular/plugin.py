@@ -1,0 +1,141 @@
+"""The tabular agent (``agent=qlearning``): the paper's Q-learning over discretised sensors.
+
+Model files: ``q_table.npz`` (train) and ``q_skill.npz`` (retrain on M'), each the Q-table
+``q`` with the run's meta and its discretisation. R' of a skill is kept in the extract
+stage's ``skill_rf.npz`` as arrays (``skill``, ``q_exit``, ``v``, and the per-``(s, a)``
+``exit_value`` mean and count over the observed exits).
+"""
+
+import logging
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.agents.base import Trained, TrainJob
+from pipeline.agents.tabular.config import QLearningConfig
+from pipeline.agents.tabular.learner import Selector, TrainResult, learn, train_qlearning
+from pipeline.agents.tabular.policy import TabularQ
+from pipeline.arena.discretise import Discretiser
+from pipeline.io import load_npz, save_npz
+from pipeline.mdp.rules import EXIT_VALUE
+from pipeline.skills.experience import Experience
+from pipeline.skills.predicate import Skill, skill_states
+from pipeline.skills.rf import SkillRF
+
+log = logging.getLogger(__name__)
+
+
+class TabularAgent:
+    """:class:`~pipeline.agents.base.Agent` of tabular Q-learning."""
+
+    name = "qlearning"
+    schema = QLearningConfig
+    rf_arrays = ("skill", "q_exit", "v")
+
+    def config(self, agent: Mapping[str, Any]) -> QLearningConfig:
+        """``cfg.agent`` validated."""
+        return QLearningConfig.from_dict(agent)
+
+    def model_file(self, stage: str) -> str:
+        """``q_table.npz`` (train) or ``q_skill.npz`` (retrain)."""
+        return {"train": "q_table.npz", "retrain": "q_skill.npz"}[stage]
+
+    def states(self, config: QLearningConfig, n_sensors: int) -> Discretiser:
+        """The discretisation of ``config``."""
+        return Discretiser(
+            tuple(float(e) for e in config.dist_edges),
+            int(config.angle_bins),
+            float(config.near),
+            n_sensors,
+        )
+
+    def meta(self, config: QLearningConfig, n_sensors: int) -> dict[str, Any]:
+        """The discretisation, which every artefact records."""
+        return {"discretisation": self.states(config, n_sensors).to_dict()}
+
+    def check_skill(self, config: QLearningConfig, skill: Skill, n_sensors: int) -> None:
+        """The skill must be expressible on the discretisation."""
+        skill_states(skill, self.states(config, n_sensors))
+
+    def check_resume(self, out_dir: Path, resume: bool) -> None:
+        """Q-learning runs do not checkpoint."""
+        if resume:
+            raise ValueError("resume=true needs agent=dqn (Q-learning runs do not checkpoint)")
+
+    def train(self, job: TrainJob) -> Trained:
+        """Q-learning in this process, or fed by Ray arena workers (``parallel.workers``)."""
+        disc = self.states(job.config, job.env.robot.n_sensors)
+        result = _learn(job, disc, np.random.default_rng(job.seed))
+        save_npz(job.out_dir / job.model_file, job.meta, q=result.q)
+        q = TabularQ(result.q, disc, job.config.gamma)
+        return Trained(q, result.history, result.steps, result.selected_step, result.wall_s)
+
+    def load(self, path: Path, stage: str) -> tuple[TabularQ, dict[str, Any]]:
+        """A Q-table file (train or retrain) and its meta."""
+        meta, arrays = load_npz(path)
+        try:
+            disc = Discretiser.from_dict(meta["discretisation"])
+            q, n_actions = arrays["q"], len(meta["robot"]["actions"])
+        except KeyError as e:
+            raise ValueError(
+                f"{path}: not a Q-table artefact (no {e}): rerun the {stage} stage"
+            ) from None
+        if q.shape != (disc.n_states, n_actions) or not np.all(np.isfinite(q)):
+            raise ValueError(
+                f"{path}: q has shape {q.shape}, expected ({disc.n_states}, {n_actions})"
+            )
+        return TabularQ(q, disc, float(meta["agent"]["gamma"])), meta
+
+    def freeze(
+        self, q: TabularQ, skill: Skill, exits: Experience, out_dir: Path, meta: dict[str, Any]
+    ) -> dict[str, np.ndarray]:
+        """R' as arrays, with the per-``(s, a)`` exit_value mean over the observed exits."""
+        rf = q.exits(skill).rf
+        mean, count = rf.exit_table(
+            EXIT_VALUE, exits.s, exits.a, exits.r, exits.s_next, exits.terminated
+        )
+        return {
+            "skill": rf.skill,
+            "q_exit": rf.q_exit,
+            "v": rf.v,
+            "exit_value": mean,
+            "exit_count": count,
+        }
+
+    def thaw(
+        self, path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], skill: Skill
+    ) -> tuple[TabularQ, None]:
+        """R' from the arrays of ``skill_rf.npz`` at ``path`` (its skill states: the skill's)."""
+        disc = Discretiser.from_dict(meta["discretisation"])
+        kept = arrays["skill"].astype(bool)
+        if not np.array_equal(kept, skill_states(skill, disc)):
+            raise ValueError(f"{path}: its skill states differ from those of the configured skill")
+        rf = SkillRF(kept, arrays["q_exit"], arrays["v"], float(meta["agent"]["gamma"]))
+        return TabularQ(rf.q_exit, disc, rf.gamma, rf), None
+
+    def log_model(self, tracker: Any, out_dir: Path) -> None:
+        """Q-tables are logged as artefacts only."""
+
+
+def _learn(job: TrainJob, disc: Discretiser, rng: np.random.Generator) -> TrainResult:
+    workers = int((job.parallel or {}).get("workers", 0))
+    if workers == 0:
+        return train_qlearning(job.env, disc, job.config, rng)
+    from pipeline.agents.tabular.ray_pool import RayPool
+    from pipeline.parallel import ray_session
+
+    batch, specs = job.env, job.specs
+    with ray_session(job.parallel):
+        selector = Selector(batch, disc, batch.sample_starts(rng, job.config.select_episodes))
+        pool = RayPool(specs["arena"], specs["robot"], specs["rf"], disc, job.seed, job.parallel)
+        try:
+            log.info("%d Ray arena workers x %d copies", len(pool.actors), batch.copies)
+            ticks = int(job.parallel["round_ticks"])
+            return learn(pool, disc, batch.robot.n_actions, job.config, selector, ticks)
+        finally:
+            pool.close()
+
+
+AGENT = TabularAgent()

@@ -1,0 +1,131 @@
+"""The tabular agent's Ray arena workers (``parallel=ray``).
+
+Scheme: each of the W :class:`ArenaWorker` actors owns one PyBullet client with K arena
+copies. A round: the learner ``ray.put``s the Q-table once; every worker acts
+epsilon-greedily on it for ``round_ticks`` ticks and sends back its transitions (state
+indices, actions, rewards, successors, terminal flags); the learner applies them tick by
+tick, the W*K transitions of one tick in one averaged update
+(:func:`~pipeline.agents.tabular.learner.learn`). Only the acting policy is stale (by at
+most one round); the updates are the single-process ones over W*K copies.
+
+A worker that dies is restarted by Ray (``max_restarts``) and its round is collected
+again, so the job keeps its full step budget; a worker that cannot be restarted, or a
+round that takes longer than ``round_timeout_s``, fails the job with a clear message.
+"""
+
+import logging
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import ray
+from ray.exceptions import ActorDiedError, ActorUnavailableError
+
+from pipeline.agents.tabular.learner import Collector, Rollout
+from pipeline.arena.discretise import Discretiser
+from pipeline.arena.episodes import make_arena_batch
+from pipeline.parallel import start_actors, stop_actors
+
+log = logging.getLogger(__name__)
+
+
+class ArenaWorker:
+    """A Ray actor: one PyBullet client with K copies and a :class:`Collector` on it."""
+
+    def __init__(
+        self,
+        arena: Mapping[str, Any],
+        robot: Mapping[str, Any],
+        rf: Mapping[str, Any],
+        disc: Mapping[str, Any],
+        seed: int,
+        index: int,
+        num_threads: int,
+    ):
+        batch = make_arena_batch(arena, robot=robot, rf=rf, num_threads=num_threads)
+        self.collector = Collector(
+            batch, Discretiser.from_dict(disc), np.random.default_rng([seed, index])
+        )
+
+    def collect(self, q: np.ndarray, epsilon: float, ticks: int) -> Rollout:
+        """One round of experience on the Q-table ``q``."""
+        return self.collector.collect(q, epsilon, ticks)
+
+    def node_id(self) -> str:
+        """The Ray node this worker runs on."""
+        return ray.get_runtime_context().get_node_id()
+
+
+class RayPool:
+    """W Ray arena workers; quacks like :class:`~pipeline.agents.tabular.learner.LocalPool`."""
+
+    def __init__(
+        self,
+        arena: Mapping[str, Any],
+        robot: Mapping[str, Any],
+        rf: Mapping[str, Any],
+        disc: Discretiser,
+        seed: int,
+        parallel: Mapping[str, Any],
+    ):
+        self.max_restarts = int(parallel["max_restarts"])
+        self.timeout_s = float(parallel["round_timeout_s"])
+        self.restarts = 0
+        self.group, self.actors = start_actors(
+            ArenaWorker,
+            lambda i: (arena, robot, rf, disc.to_dict(), seed, i, int(parallel["ray_threads"])),
+            int(parallel["workers"]),
+            float(parallel["cpus_per_worker"]),
+            max_restarts=self.max_restarts,
+            max_task_retries=0,
+        )
+        self.copies = len(self.actors) * int(arena["copies"])
+
+    def node_ids(self) -> list[str]:
+        """Where each worker runs."""
+        return ray.get([a.node_id.remote() for a in self.actors], timeout=self.timeout_s)
+
+    def collect(self, q: np.ndarray, epsilon: float, ticks: int) -> list[Rollout]:
+        """One round from every worker, re-collecting the rounds of workers that died."""
+        q_ref = ray.put(q)
+        pending = {a.collect.remote(q_ref, epsilon, ticks): i for i, a in enumerate(self.actors)}
+        results: list[Rollout | None] = [None] * len(self.actors)
+        restarting: set[int] = set()
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1, timeout=self.timeout_s)
+            if not ready:
+                raise RuntimeError(
+                    f"no Ray arena worker answered within {self.timeout_s:.0f} s "
+                    "(parallel.round_timeout_s); is the cluster overloaded?"
+                )
+            i = pending.pop(ready[0])
+            try:
+                results[i] = ray.get(ready[0])
+            except ActorDiedError as e:  # Ray gave up: no restarts left, or killed for good
+                raise RuntimeError(
+                    f"Ray arena worker {i} died and could not be recovered "
+                    f"(parallel.max_restarts={self.max_restarts}): {str(e).splitlines()[0]}"
+                ) from None
+            except ActorUnavailableError:  # died and being restarted by Ray
+                if i not in restarting:
+                    restarting.add(i)
+                    self.restarts += 1
+                    log.warning(
+                        "Ray arena worker %d died; Ray restarts it and its round is "
+                        "collected again (%d restarts so far)",
+                        i,
+                        self.restarts,
+                    )
+                time.sleep(0.5)
+                pending[self.actors[i].collect.remote(q_ref, epsilon, ticks)] = i
+            else:
+                restarting.discard(i)
+        return results  # type: ignore[return-value]
+
+    def after_validation(self) -> None:
+        """Validation runs in the learner's own batch: nothing to do here."""
+
+    def close(self) -> None:
+        """Stop the workers and give their CPUs back."""
+        stop_actors(self.group, self.actors)
