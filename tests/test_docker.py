@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 import yaml
-from conftest import compose_config
+from support import compose_config
 
 from pipeline.config import CONF_DIR
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import TINY_DQN, check_train_outputs, compose_config
+from support import TINY_DQN, check_train_outputs, compose_config
 from tensordict import TensorDict
 from test_train_stage import cli
 from torchrl.envs.utils import check_env_specs

@@ -3,7 +3,7 @@
 import pytest
 import ray
 import torch
-from conftest import compose_config
+from support import compose_config
 from test_dqn import TINY
 
 from pipeline.stages.train import run

@@ -1,8 +1,8 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import ARENA_IDS
 from gymnasium.utils.env_checker import check_env
+from support import ARENA_IDS
 
 from pipeline.arena.layout import LayoutError
 

@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 import ray
-from conftest import config_group
+from support import config_group
 
 from pipeline.agents.tabular import QLearningConfig, Selector, greedy_policy, learn
 from pipeline.agents.tabular.ray_pool import RayPool

@@ -5,8 +5,8 @@ import sys
 
 import pytest
 import ray
-from conftest import config_group
 from ray.cluster_utils import Cluster
+from support import config_group
 
 from pipeline.agents.tabular import QLearningConfig, Selector, learn
 from pipeline.agents.tabular.ray_pool import RayPool

@@ -3,7 +3,7 @@
 import math
 
 import pytest
-from conftest import compose_config
+from support import compose_config
 
 from pipeline.report import agreement_rows, fmt, markdown_table, transfer_table
 from pipeline.stages import report

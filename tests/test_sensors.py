@@ -11,8 +11,8 @@ incidence below 60 degrees, within 2.5 mm.
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import random_free_poses
 from geometry_oracle import cast, rectangle_corners
+from support import random_free_poses
 
 from pipeline.arena.core import OBSTACLE_GROUP
 from pipeline.arena.episodes import make_arena_batch

@@ -6,11 +6,9 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import TINY_DQN
-from hydra import compose, initialize_config_dir
 from omegaconf import open_dict
+from support import TINY_DQN, compose_config
 
-from pipeline.config import CONF_DIR
 from pipeline.io import load_npz
 from pipeline.stages import extract, retrain, train, verify
 
@@ -24,8 +22,7 @@ TINY_EVAL = ["eval.episodes=16"]
 
 
 def config(name, *overrides):
-    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        return compose(name, overrides=list(overrides))
+    return compose_config(*overrides, config_name=name)
 
 
 def train_config(*overrides):

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import compose_config
+from support import compose_config
 
 from pipeline.config import CONF_DIR
 from pipeline.study import extract_dir, retrain_dir, train_dir, transfer_dir, verify_dir

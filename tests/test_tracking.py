@@ -14,10 +14,10 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
+from support import compose_config
 
-from pipeline.config import CONF_DIR, load_group
+from pipeline.config import load_group
 from pipeline.tracking import (
     CONFIG_ARTIFACT,
     MAX_PARAM_VAL_LENGTH,
@@ -62,8 +62,7 @@ def free_port():
 
 
 def project_config(*overrides):
-    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        return compose("config", overrides=list(overrides))
+    return compose_config(*overrides)
 
 
 def local(uri, experiment, **extra):

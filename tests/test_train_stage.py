@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import check_train_outputs, compose_config
+from support import check_train_outputs, compose_config
 
 from pipeline.io import load_npz
 from pipeline.stages.train import run
