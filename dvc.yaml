@@ -14,10 +14,13 @@ stages:
       python -m pipeline.stages.train arena=${item.arena} agent=${item.agent}
       seed=${seed} experiment=${experiment}
       out_dir=artifacts/train/${item.arena}-${item.agent}-seed${seed}
-    deps:
+    deps:                    # the code of a stage that runs an agent (pipeline/agents: the plugins)
       - pipeline/stages/train.py
+      - pipeline/stages/__init__.py
       - pipeline/agents
       - pipeline/arena
+      - pipeline/skills          # the agents' skill RF hooks
+      - pipeline/mdp
       - pipeline/parallel.py
       - pipeline/rewards.py
       - pipeline/plots.py
@@ -46,6 +49,10 @@ stages:
       out_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
     deps:
       - pipeline/stages/extract.py
+      - pipeline/stages/skill_inputs.py
+      - pipeline/stages/__init__.py
+      - pipeline/schema.py
+      - pipeline/config.py
       - pipeline/skills
       - pipeline/mdp
       - pipeline/agents
@@ -75,6 +82,10 @@ stages:
       out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${seed}
     deps:
       - pipeline/stages/retrain.py
+      - pipeline/stages/skill_inputs.py
+      - pipeline/stages/__init__.py
+      - pipeline/schema.py
+      - pipeline/config.py
       - pipeline/skills
       - pipeline/mdp
       - pipeline/agents
@@ -107,6 +118,10 @@ stages:
       out_dir=artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${seed}
     deps:
       - pipeline/stages/verify.py
+      - pipeline/stages/skill_inputs.py
+      - pipeline/stages/__init__.py
+      - pipeline/schema.py
+      - pipeline/config.py
       - pipeline/skills
       - pipeline/mdp
       - pipeline/agents
@@ -133,6 +148,8 @@ stages:
       - pipeline/study.py
       - pipeline/agents
       - pipeline/arena
+      - pipeline/skills
+      - pipeline/mdp
       - conf/arena
       - artifacts/train
     params:
