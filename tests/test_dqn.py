@@ -174,7 +174,7 @@ def test_resume_without_a_checkpoint_is_refused(tmp_path):
 @pytest.mark.parametrize(
     ("override", "message"),
     [
-        ("agent.total_steps=-1", r"agent.total_steps must be > 0, got -1"),
+        ("agent.total_steps=-1", r"agent.total_steps must be >= 1, got -1"),
         ("agent.gamma=1.0", r"agent.gamma must be in \[0, 1\)"),
         ("agent.collector.epsilon_end=1.5", r"agent.collector.epsilon_end must be in \[0, 1\]"),
         ("agent.loss.loss_function=huber", r"agent.loss.loss_function must be one of"),
@@ -195,7 +195,7 @@ def test_unknown_key_is_refused_by_the_schema():
 def test_cli_refuses_a_bad_value_with_one_line(tmp_path):
     proc = cli("agent=dqn", "agent.total_steps=-5", f"out_dir={tmp_path}/x", cwd=tmp_path)
     assert proc.returncode != 0
-    assert "error: agent.total_steps must be > 0, got -5" in proc.stderr
+    assert "error: agent.total_steps must be >= 1, got -5" in proc.stderr
     assert "training" not in proc.stderr and not (tmp_path / "x" / "q_net.pt").exists()
 
 

@@ -5,20 +5,15 @@ keys) and the validated config the learner reads (value ranges, in ``__post_init
 naming the key as ``agent.<block>.<key>``). Imports nothing heavy (no torch).
 """
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from omegaconf import MISSING
 
-from pipeline.config import structured
+from pipeline.agents.learner_config import LearnerConfig
+from pipeline.agents.learner_config import require as _require
 
 LOSS_FUNCTIONS = ("l1", "l2", "smooth_l1")
-
-
-def _require(ok: bool, key: str, what: str, value: Any) -> None:
-    if not ok:
-        raise ValueError(f"agent.{key} {what}, got {value!r}")
 
 
 def _positive(block: str, obj: Any, *names: str) -> None:
@@ -122,12 +117,10 @@ class CheckpointConfig:
 
 
 @dataclass
-class DQNConfig:
+class DQNConfig(LearnerConfig):
     """``conf/agent/dqn.yaml``."""
 
     name: str = "dqn"
-    total_steps: int = MISSING
-    gamma: float = MISSING
     torch_threads: int = 1
     network: NetworkConfig = MISSING
     buffer: BufferConfig = MISSING
@@ -135,18 +128,7 @@ class DQNConfig:
     optim: OptimConfig = MISSING
     collector: CollectorConfig = MISSING
     checkpoint: CheckpointConfig = MISSING
-    log_every_steps: int = MISSING
-    progress_every_s: float = MISSING
-    select_every_steps: int = MISSING
-    select_episodes: int = MISSING
 
     def __post_init__(self) -> None:
-        _positive("", self, "total_steps", "torch_threads")
-        for name in ("log_every_steps", "select_every_steps", "select_episodes"):
-            _require(getattr(self, name) >= 0, name, "must be >= 0", getattr(self, name))
-        _require(0 <= self.gamma < 1, "gamma", "must be in [0, 1)", self.gamma)
-
-    @classmethod
-    def from_dict(cls, agent: Mapping[str, Any]) -> "DQNConfig":
-        """Validate an agent mapping (e.g. ``conf/agent/dqn.yaml``) against this schema."""
-        return structured(cls, agent)
+        super().__post_init__()
+        _positive("", self, "torch_threads")
