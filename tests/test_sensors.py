@@ -1,6 +1,6 @@
 """Proximity and light sensors against analytic 2-D geometry.
 
-Bounds (measured, see README): against walls PyBullet's rays agree with the exact
+Bounds (measured, see docs/design.md): against walls PyBullet's rays agree with the exact
 rectangle to float precision except within 2 cm of a box corner, where Bullet's convex
 ray cast rounds the corner (up to ~1 cm seen) — those hits are excluded. Against cylinders
 the hit point lies within 1.5 mm of the true circle (Bullet's convex approximation); the

@@ -1,4 +1,4 @@
-# Neural Q-learning (DQN, TorchRL), one setting for every arena (pipeline/agents/dqn*.py).
+# Neural Q-learning (DQN, TorchRL), one setting for every arena (pipeline/agents/dqn/).
 # Observation: the 11 raw sensor values scaled to about [-1, 1] (ObsTransform in
 # pipeline/arena/torchrl_env.py); actions: the robot's 3 discrete actions.
 defaults:

@@ -11,7 +11,7 @@ alpha_end: 0.02
 epsilon_start: 0.1       # exploration, linear schedule over the run
 epsilon_end: 0.02
 q_init: 20.0           # optimistic: drives exploration out of greedy loops (wall_hole needs it)
-# Discretisation (see pipeline/agents/discretise.py): 5 x 8 x 2^9 = 20,480 states
+# Discretisation (see pipeline/arena/discretise.py): 5 x 8 x 2^9 = 20,480 states
 dist_edges: [0.5, 1.0, 2.0, 3.0]   # light-distance bin edges (m)
 angle_bins: 8                      # light-bearing sectors
 near: 0.3                          # a proximity ray reading below this (m) is "near"

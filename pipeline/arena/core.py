@@ -16,9 +16,10 @@ checked pose, which touches nothing). The test costs numpy time, so it runs only
 queries about at least ``CULL_MIN_ROBOTS`` robots at once (measured break-even: about 30).
 Every reading is PyBullet's answer for its ray, and readings and motions are the same with
 culling off, bit for bit (tests/test_sensors.py, tests/test_motion.py); only the time
-differs (``python -m pipeline.bench sim`` prints the ratio; the README has the figures).
+differs (``python -m pipeline.bench sim`` prints the ratio; ``docs/benchmarks.md`` has the
+figures).
 
-Collision groups (see ARENA-NOTES): robots (group ``ROBOT_GROUP``) meet obstacles
+Collision groups (see ``docs/design.md``, simulator facts and traps): robots (group ``ROBOT_GROUP``) meet obstacles
 (``OBSTACLE_GROUP``) but never each other, obstacles never each other. Bullet tests a ray
 (group 1 = ``RAY_GROUP``, mask ``OBSTACLE_GROUP`` here) against a body when
 ``body.group & ray.mask`` and ``ray.group & body.mask`` are both non-zero: rays hit
