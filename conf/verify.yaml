@@ -20,11 +20,34 @@ retrain_dirs:                                                            # q_ski
 # optional: q_table.npz of pi_M from another training seed -> skill/baseline/agreement_*, how
 # far two runs of the same learner on M itself agree on the skill (the ceiling of learning)
 reference_train_dir: null
+reference_seed: null           # its training seed (must differ from seed)
 out_dir: artifacts/verify/${arena.name}-${agent.name}-${skill.name}-seed${seed}
 
 eval:                        # the same starts as train's evaluation (conf/config.yaml)
   episodes: 200
   seed: 12345
+  paired: 1000               # h2.starts and h2.visits (one key, so experiments shrink both)
+
+# Hypothesis 2 against the simulator (pipeline/skills/h2.py), written to h2.npz and as
+# skill/<policy>/{a1,t5,mean_loss,paired_*,d_*,mcnemar_*} (policy: each rule, and floor =
+# pi_M of reference_train_dir used inside the skill)
+h2:
+  starts: ${eval.paired}     # paired evaluation starts (after eval's, from eval.seed)
+  visits: ${eval.paired}     # greedy skill visits of pi_M whose Q^{pi_M}(pose, a) is rolled out
+  loss_small: 1.0            # a1: share of visits where the policy's action costs pi_M <= this
+  loss_large: 5.0            # t5: share where it costs more than this
+
+# The verdict over the study's seeds (the report stage; pipeline/skills/verdict.py)
+verdict:
+  exact_agreement: 1.0       # (a) tabular: exact-model exit_value agreement on every unit
+  a1_margin: -0.03           # (b) IQM of a1 - a1(floor): 95 % lower bound >= this
+  a1_min: 0.90               # (b) and a1 >= this in every arena
+  t5_margin: 0.01            # (c) t5 <= t5(floor) + this in every arena
+  success_margin: 0.03       # (d) 90 % CI of the pooled paired success difference within +-this
+  return_margin: 1.0         # (d) ... and of the discounted return within +-this
+  unit_loss: 0.10            # (d) no unit loses more success than this
+  replicates: 2000           # bootstrap replicates
+  seed: 0                    # bootstrap RNG
 
 hydra:
   run:

@@ -118,6 +118,7 @@ class EvalSchema:
     episodes: int = 200
     seed: int = 12345
     trajectories: int = 20
+    paired: int = 1000  # paired starts of the Hypothesis 2 measures (the verify stage's h2)
 
 
 @dataclass

@@ -164,6 +164,7 @@ def test_a_registered_agent_runs_every_stage_of_the_study(random_agent, tmp_path
             *[f"retrain_dirs.{rule}={dirs[rule]}" for rule in ("paper", "exit_value")],
             f"out_dir={dirs['verify']}",
             "eval.episodes=8",
+            "eval.paired=8",
             config_name="verify",
         )
     )

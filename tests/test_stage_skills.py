@@ -19,6 +19,7 @@ TINY_AGENT = [
     "agent.select_episodes=8",
 ]
 TINY_EVAL = ["eval.episodes=16"]
+TINY_VERIFY = [*TINY_EVAL, "eval.paired=16"]  # paired starts and visits of the H2 measures
 
 
 def config(name, *overrides):
@@ -111,7 +112,7 @@ def test_verify_writes_the_table(trained, extracted, retrained, tmp_path):
         out_dir=tmp_path,
         **{f"retrain_dirs.{rule}": d for rule, d in dirs.items()},
     )
-    metrics = verify.run(config("verify", *args, *TINY_EVAL))
+    metrics = verify.run(config("verify", *args, *TINY_VERIFY))
     assert json.loads((tmp_path / "verify.json").read_text()).keys() == metrics.keys()
     table = (tmp_path / "verify.md").read_text()
     assert "| paper |" in table and "| exit_value |" in table
@@ -125,6 +126,44 @@ def test_verify_writes_the_table(trained, extracted, retrained, tmp_path):
     assert metrics["skill/pi_m_success"] == pytest.approx(
         json.loads((trained / "metrics.json").read_text())["eval/success_rate"]
     )
+
+
+def test_verify_measures_pi_m_prime_and_the_floor_against_the_simulator(
+    trained, extracted, retrained, tmp_path_factory, tmp_path
+):
+    """One-step losses on pi_M's skill visits and the paired composite, per rule and floor."""
+    other = tmp_path_factory.mktemp("train-seed1")
+    train.run(train_config("arena=corridor", "seed=1", f"out_dir={other}", *TINY_AGENT, *TINY_EVAL))
+    dirs, _ = retrained
+    args = stage_args(
+        train_dir=trained,
+        extract_dir=extracted[0],
+        out_dir=tmp_path,
+        reference_train_dir=other,
+        reference_seed=1,
+        **{f"retrain_dirs.{rule}": d for rule, d in dirs.items()},
+    )
+    metrics = verify.run(config("verify", *args, *TINY_VERIFY))
+    meta, h2 = load_npz(tmp_path / "h2.npz")
+    assert meta == {"seed": 0, "arena": "corridor"} and len(h2["starts"]) == 16
+    for name in ("paper", "exit_value", "floor"):
+        assert 0 <= metrics[f"skill/{name}/t5"] <= 1 - metrics[f"skill/{name}/a1"] + 1e-12
+        loss = h2[f"loss_{name}"]
+        # the loss is Q(pose, pi_M) - Q(pose, pi) of the rolled-out Q^{pi_M}
+        q, ref, mine = h2["visit_q"], h2["visit_pi_m"], h2[f"visit_{name}"]
+        assert np.array_equal(loss, q[np.arange(len(q)), ref] - q[np.arange(len(q)), mine])
+        d = h2[f"success_{name}"].astype(float) - h2["success_pi_m"]
+        assert metrics[f"skill/{name}/d_success"] == pytest.approx(d.mean())
+        assert 0 <= metrics[f"skill/{name}/mcnemar_p"] <= 1
+    mixed = stage_args(
+        train_dir=other,  # pi_M of seed 1, the rest of seed 0
+        extract_dir=extracted[0],
+        out_dir=tmp_path / "mixed",
+        **{f"retrain_dirs.{rule}": d for rule, d in dirs.items()},
+    )
+    with pytest.raises(ValueError, match=r"q_table.npz was made with another seed: 1 there, 0"):
+        verify.run(config("verify", *mixed, *TINY_VERIFY))
+    assert not (tmp_path / "mixed").exists()
 
 
 def test_verify_refuses_a_retrain_of_another_rule(trained, extracted, retrained, tmp_path):
@@ -277,7 +316,7 @@ def test_dqn_verify_compares_networks_on_skill_observations(
         out_dir=tmp_path,
         **{f"retrain_dirs.{rule}": d for rule, d in dirs.items()},
     )
-    metrics = verify.run(config("verify", *args, "agent=dqn", *TINY_EVAL))
+    metrics = verify.run(config("verify", *args, "agent=dqn", *TINY_VERIFY))
     visited = metrics["skill/pi_m_visit_fraction"] > 0
     for rule in ("paper", "exit_value"):
         for key in ("agreement_uniform", "composite_success"):

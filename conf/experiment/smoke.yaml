@@ -6,5 +6,6 @@ agent:
 eval:
   episodes: 20
   trajectories: 4
+  paired: 40
 tracking:
   experiment: urf-smoke

@@ -19,8 +19,9 @@ culling off, bit for bit (tests/test_sensors.py, tests/test_motion.py); only the
 differs (``python -m pipeline.bench sim`` prints the ratio; ``docs/benchmarks.md`` has the
 figures).
 
-Collision groups (see ``docs/design.md``, simulator facts and traps): robots (group ``ROBOT_GROUP``) meet obstacles
-(``OBSTACLE_GROUP``) but never each other, obstacles never each other. Bullet tests a ray
+Collision groups (see ``docs/design.md``, simulator facts and traps): robots (group
+``ROBOT_GROUP``) meet obstacles (``OBSTACLE_GROUP``) but never each other, obstacles never
+each other. Bullet tests a ray
 (group 1 = ``RAY_GROUP``, mask ``OBSTACLE_GROUP`` here) against a body when
 ``body.group & ray.mask`` and ``ray.group & body.mask`` are both non-zero: rays hit
 obstacles and pass through robots, so they can start at the robot centre.

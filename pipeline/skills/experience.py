@@ -28,7 +28,8 @@ class Experience:
     ``obs``/``obs_next`` are the raw observations (n, 11) before and after, ``s``/``s_next``
     their tabular states (-1 without a discretisation). ``terminated`` marks transitions
     into a terminal state of M (light or boundary), ``truncated`` the time limit; ``pose``
-    is the pose before the transition and ``pose_next`` after it.
+    is the pose before the transition and ``pose_next`` after it; ``t`` the ticks of the
+    episode before the transition (what the oracle needs to replay it from ``pose``).
     """
 
     s: np.ndarray
@@ -42,6 +43,7 @@ class Experience:
     reached: np.ndarray
     pose: np.ndarray
     pose_next: np.ndarray
+    t: np.ndarray
 
     def __len__(self) -> int:
         return len(self.s)
@@ -70,6 +72,7 @@ _EMPTY = {
     "reached": np.zeros(0, dtype=bool),
     "pose": np.zeros((0, 3)),
     "pose_next": np.zeros((0, 3)),
+    "t": np.zeros(0, dtype=np.int64),
 }
 
 
@@ -101,6 +104,7 @@ class RecordingBatch:
         """Step the wrapped batch and record the transitions of the live copies."""
         actions = np.asarray(actions)
         pose = np.array(self.batch.pose, copy=True)
+        t = np.array(self.batch.t, dtype=np.int64, copy=True)
         out = self.batch.step(actions)
         live = np.flatnonzero(self._live)
         obs, obs_next = self._obs[live], np.array(out.obs[live], dtype=np.float32)
@@ -117,6 +121,7 @@ class RecordingBatch:
                 "reached": out.reached[live],
                 "pose": pose[live],
                 "pose_next": np.array(self.batch.pose[live], copy=True),
+                "t": t[live],
             }
         )
         self._live[out.terminated | out.truncated] = False

@@ -168,9 +168,18 @@ def load_model(
     return q, meta
 
 
-def load_pi_m(p: Parts, cfg: DictConfig, directory: str | Path) -> QFunction:
-    """pi_M of the train stage in ``directory``, checked against the config."""
-    return load_model(p, directory, "train", without_skill(p.meta(cfg)))[0]
+def load_pi_m(
+    p: Parts, cfg: DictConfig, directory: str | Path, seed: int | None = None
+) -> QFunction:
+    """pi_M of the train stage in ``directory``, checked against the config.
+
+    ``seed``: the training seed it must have (default: ``cfg.seed``; the noise floor is
+    pi_M of another seed).
+    """
+    expected = without_skill(p.meta(cfg))
+    if seed is not None:
+        expected["seed"] = seed
+    return load_model(p, directory, "train", expected)[0]
 
 
 def load_pi_skill(p: Parts, cfg: DictConfig, rule: str, directory: str | Path) -> QFunction:

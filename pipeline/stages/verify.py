@@ -38,9 +38,11 @@ from omegaconf import DictConfig
 import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
 from pipeline.agents.base import QFunction
 from pipeline.arena.evaluate import evaluate
-from pipeline.io import atomic_path, save_json
+from pipeline.config import container
+from pipeline.io import atomic_path, save_json, save_npz
 from pipeline.mdp.rules import RULE_NAMES, exit_rule
 from pipeline.skills.experience import Experience, record_rollouts
+from pipeline.skills.h2 import H2Settings, unit_measures
 from pipeline.skills.verification import composite_policy
 from pipeline.stages import run_or_exit, tracked_stage
 from pipeline.stages.skill_inputs import (
@@ -69,23 +71,54 @@ def load_inputs(
     for rule in rules:
         exit_rule(rule)  # an unknown rule: refused here
     pi_skill = {rule: load_pi_skill(p, cfg, rule, cfg.retrain_dirs[rule]) for rule in rules}
-    ref = load_pi_m(p, cfg, cfg.reference_train_dir) if cfg.get("reference_train_dir") else None
-    return pi_m, exp, pi_skill, ref
+    return pi_m, exp, pi_skill, load_floor(p, cfg)
 
 
-def verify_metrics(cfg: DictConfig) -> dict[str, float]:
-    """Every ``skill/*`` metric of one arena x skill (the hook for experiment tracking)."""
+def load_floor(p: Parts, cfg: DictConfig) -> QFunction | None:
+    """pi_M of another training seed (``reference_train_dir``, ``reference_seed``), or None."""
+    if not cfg.get("reference_train_dir"):
+        return None
+    seed = cfg.get("reference_seed")
+    if seed is None or int(seed) == int(cfg.seed):
+        raise ValueError(
+            "reference_train_dir needs reference_seed, the training seed of that pi_M "
+            f"(another one than seed={cfg.seed})"
+        )
+    return load_pi_m(p, cfg, cfg.reference_train_dir, seed=int(seed))
+
+
+def verify_metrics(cfg: DictConfig) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """Every ``skill/*`` metric of one arena x skill (the hook for experiment tracking).
+
+    Also returns the per-start and per-visit arrays of the Hypothesis 2 measures
+    (:func:`~pipeline.skills.h2.unit_measures`; ``h2.npz``).
+    """
     p = parts(cfg)
+    settings = H2Settings(**container(cfg.h2))
     pi_m, exp, pi_skill, ref = load_inputs(p, cfg)
     in_skill = pi_m.exits(p.skill).in_skill
     batch = arena_batch(cfg)
     try:
-        starts = batch.sample_starts(np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes))
+        rng = np.random.default_rng(cfg.eval.seed)
+        starts = batch.sample_starts(rng, int(cfg.eval.episodes))
         greedy_exp, greedy_ev = record_rollouts(batch, p.states, pi_m.act, starts)
         composite = {
             rule: evaluate(batch, composite_policy(in_skill, pi.act, pi_m.act), starts, record=0)
             for rule, pi in pi_skill.items()
         }
+        inside = {rule: pi.act for rule, pi in pi_skill.items()}
+        if ref is not None:
+            inside["floor"] = ref.act
+        h2, arrays = unit_measures(
+            batch,
+            pi_m.act,
+            inside,
+            in_skill,
+            batch.sample_starts(rng, settings.starts),
+            settings,
+            p.config.gamma,
+            rng,
+        )
     finally:
         batch.close()
     uniform, visits = (e.select(in_skill(e.obs)) for e in (exp, greedy_exp))
@@ -107,7 +140,7 @@ def verify_metrics(cfg: DictConfig) -> dict[str, float]:
     if ref is not None:
         for key, value in pi_m.agreement(ref, uniform, visits).items():
             metrics[f"skill/baseline/{key}"] = value
-    return metrics
+    return {**metrics, **h2}, arrays
 
 
 def _cell(value: float) -> str:
@@ -179,8 +212,9 @@ def exact_notes(metrics: dict[str, float]) -> list[str]:
 
 def run(cfg: DictConfig) -> dict[str, float]:
     """Compute, write and return the metrics of one arena x skill."""
-    metrics = verify_metrics(cfg)
+    metrics, arrays = verify_metrics(cfg)
     out = Path(cfg.out_dir)
+    save_npz(out / "h2.npz", {"seed": int(cfg.seed), "arena": cfg.arena.name}, **arrays)
     title = (
         f"Hypothesis 2: {cfg.skill.name} in {cfg.arena.name}, {cfg.agent.name} (seed {cfg.seed})"
     )

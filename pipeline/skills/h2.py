@@ -1,0 +1,131 @@
+"""The measures of one Hypothesis 2 unit (arena x agent x seed) against the simulator.
+
+Given pi_M, pi_M' per rule and the *floor* (pi_M of another training seed, used inside
+the skill as pi_M' is), on the same starts:
+
+* **one-step loss** on greedy skill visits of pi_M (:mod:`pipeline.skills.oracle`):
+  ``a1`` (share of visits where the policy's action costs pi_M at most ``loss_small``),
+  ``t5`` (share costing more than ``loss_large``), the mean loss;
+* **paired composite**: pi_M alone and the composite (the policy inside the skill, pi_M
+  outside) from every start: success, discounted return, the McNemar test of the paired
+  successes, and the failures split into boundary exits and time-outs.
+
+:func:`unit_measures` returns the metrics (``skill/<policy>/...``) and the per-start and
+per-visit arrays that the verdict pools over seeds.
+"""
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.arena.episodes import ArenaBatch
+from pipeline.arena.evaluate import Policy
+from pipeline.skills.experience import record_rollouts
+from pipeline.skills.oracle import (
+    FREE,
+    action_values,
+    discounted_rollouts,
+    loss_shares,
+    one_step_loss,
+    probe_rows,
+)
+from pipeline.skills.stats import discordant, mcnemar_exact
+from pipeline.skills.verification import composite_policy
+
+
+@dataclass(frozen=True)
+class H2Settings:
+    """``h2`` of ``conf/verify.yaml``."""
+
+    starts: int
+    visits: int
+    loss_small: float
+    loss_large: float
+
+    def __post_init__(self) -> None:
+        if self.starts < 1 or self.visits < 1:
+            raise ValueError("h2.starts and h2.visits must be >= 1")
+        if not 0 <= self.loss_small <= self.loss_large:
+            raise ValueError("h2.loss_small must be in [0, h2.loss_large]")
+
+
+def sample_visits(
+    batch: ArenaBatch,
+    pi_m: Policy,
+    in_skill: Callable[[np.ndarray], np.ndarray],
+    starts: np.ndarray,
+    n: int,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Up to ``n`` greedy skill visits of pi_M from ``starts``: poses, ticks, observations."""
+    exp, _ = record_rollouts(batch, None, pi_m, starts)
+    visits = exp.select(in_skill(exp.obs))
+    pick = np.sort(rng.choice(len(visits), min(n, len(visits)), replace=False))
+    return visits.pose[pick], visits.t[pick], visits.obs[pick]
+
+
+def unit_measures(
+    batch: ArenaBatch,
+    pi_m: Policy,
+    inside: Mapping[str, Policy],
+    in_skill: Callable[[np.ndarray], np.ndarray],
+    starts: np.ndarray,
+    settings: H2Settings,
+    gamma: float,
+    rng: np.random.Generator,
+) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """Loss shares and paired composite of every policy in ``inside`` (name -> policy).
+
+    ``starts`` (n, 3) are the paired evaluation starts; ``rng`` picks the visits.
+    """
+    poses, t0, obs = sample_visits(batch, pi_m, in_skill, starts, settings.visits, rng)
+    q = action_values(batch, pi_m, poses, t0, batch.robot.n_actions, gamma)
+    reference = pi_m(obs) if len(obs) else np.zeros(0, np.int64)
+    rows = probe_rows(starts, np.zeros(len(starts)), np.full(len(starts), FREE))
+    alone = discounted_rollouts(batch, pi_m, rows, gamma)
+    metrics = {
+        "skill/h2/visits": float(len(poses)),
+        "skill/h2/starts": float(len(starts)),
+        "skill/h2/pi_m_success": float(alone.success.mean()),
+        "skill/h2/pi_m_return": float(alone.returns.mean()),
+    }
+    arrays = {
+        "visit_pose": poses,
+        "visit_t": t0,
+        "visit_q": q,
+        "visit_pi_m": reference,
+        "starts": starts,
+        "success_pi_m": alone.success,
+        "return_pi_m": alone.returns,
+    }
+    for name, policy in inside.items():
+        chosen = policy(obs) if len(obs) else np.zeros(0, np.int64)
+        loss = one_step_loss(q, reference, chosen)
+        shares = loss_shares(loss, settings.loss_small, settings.loss_large)
+        metrics.update({f"skill/{name}/{k}": v for k, v in shares.items()})
+        ev = discounted_rollouts(batch, composite_policy(in_skill, policy, pi_m), rows, gamma)
+        b, c = discordant(alone.success, ev.success)
+        failed = ~ev.success
+        metrics.update(
+            {
+                f"skill/{name}/paired_success": float(ev.success.mean()),
+                f"skill/{name}/paired_return": float(ev.returns.mean()),
+                f"skill/{name}/d_success": float(ev.success.mean() - alone.success.mean()),
+                f"skill/{name}/d_return": float(ev.returns.mean() - alone.returns.mean()),
+                f"skill/{name}/mcnemar_only_pi_m": float(b),
+                f"skill/{name}/mcnemar_only_composite": float(c),
+                f"skill/{name}/mcnemar_p": mcnemar_exact(b, c),
+                f"skill/{name}/boundary_exits": float(np.sum(failed & (ev.returns < 0))),
+                f"skill/{name}/timeouts": float(np.sum(failed & (ev.returns == 0))),
+            }
+        )
+        arrays.update(
+            {
+                f"visit_{name}": chosen,
+                f"loss_{name}": loss,
+                f"success_{name}": ev.success,
+                f"return_{name}": ev.returns,
+            }
+        )
+    return metrics, arrays
