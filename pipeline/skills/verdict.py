@@ -1,0 +1,144 @@
+"""The Hypothesis 2 verdict of one agent x exit rule over the study's units (pure).
+
+A *unit* is arena x seed (for one agent): pi_M of that seed, its pi_M' per rule, and the
+noise floor (pi_M of another seed used inside the skill). PASS when all criteria hold
+(thresholds: :class:`Thresholds`, ``verdict`` of ``conf/verify.yaml``):
+
+* **a** (agents with an exact model): exact-model ``exit_value`` agreement reaches
+  ``exact_agreement`` on every unit: the M' construction is coded right;
+* **b**: the IQM over units of ``a1(pi_M') - a1(floor)`` has its 95 % stratified-bootstrap
+  lower bound >= ``a1_margin``, and the mean ``a1`` of every arena is >= ``a1_min``;
+* **c**: in every arena the mean ``t5`` is at most the floor's + ``t5_margin``;
+* **d** (equivalence, TOST at 5 % each side): the 90 % CI of the pooled paired difference
+  of success (composite - pi_M) lies within ``+-success_margin`` and that of the
+  discounted return within ``+-return_margin``; no unit loses more than ``unit_loss``.
+"""
+
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline.skills.stats import hierarchical_bootstrap, stratified_bootstrap_iqm
+
+CRITERIA = ("a", "b", "c", "d")
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """``verdict`` of ``conf/verify.yaml``."""
+
+    exact_agreement: float
+    a1_margin: float
+    a1_min: float
+    t5_margin: float
+    success_margin: float
+    return_margin: float
+    unit_loss: float
+    replicates: int
+    seed: int
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One arena x seed: the measures of pi_M' of one rule and of the floor.
+
+    ``exact`` is the exact-model ``exit_value`` agreement (None without an exact model);
+    ``d_success`` / ``d_return`` are per-start differences composite - pi_M.
+    """
+
+    arena: str
+    seed: int
+    a1: float
+    a1_floor: float
+    t5: float
+    t5_floor: float
+    d_success: np.ndarray
+    d_return: np.ndarray
+    exact: float | None = None
+
+
+@dataclass
+class Verdict:
+    """The outcome: ``verdict`` ("pass"/"fail"), the failed criteria and the numbers."""
+
+    verdict: str
+    failed: list[str]
+    arenas: dict[str, dict[str, float]] = field(default_factory=dict)
+    pooled: dict[str, float] = field(default_factory=dict)
+
+
+def _by_arena(units: list[Unit]) -> dict[str, list[Unit]]:
+    groups: dict[str, list[Unit]] = defaultdict(list)
+    for u in units:
+        groups[u.arena].append(u)
+    return dict(groups)
+
+
+def decide(units: list[Unit], th: Thresholds) -> Verdict:
+    """The verdict of ``units`` (see the module docstring).
+
+    Raises:
+        ValueError: without units.
+
+    """
+    if not units:
+        raise ValueError("no Hypothesis 2 unit to judge")
+    rng = np.random.default_rng(th.seed)
+    arenas = _by_arena(units)
+    exact = [u.exact for u in units if u.exact is not None]
+    gap = {a: np.array([u.a1 - u.a1_floor for u in us]) for a, us in arenas.items()}
+    iqm, iqm_lo, iqm_hi = stratified_bootstrap_iqm(gap, rng, th.replicates, 0.95)
+    succ = hierarchical_bootstrap(
+        {a: [u.d_success for u in us] for a, us in arenas.items()}, rng, th.replicates, 0.90
+    )
+    ret = hierarchical_bootstrap(
+        {a: [u.d_return for u in us] for a, us in arenas.items()}, rng, th.replicates, 0.90
+    )
+    table = {a: arena_row(us, rng, th.replicates) for a, us in arenas.items()}
+    worst = min(float(u.d_success.mean()) for u in units)
+    ok = {
+        "a": all(e >= th.exact_agreement for e in exact),
+        "b": iqm_lo >= th.a1_margin and all(r["a1"] >= th.a1_min for r in table.values()),
+        "c": all(r["t5"] <= r["t5_floor"] + th.t5_margin for r in table.values()),
+        "d": (
+            -th.success_margin <= succ[1] and succ[2] <= th.success_margin
+            and -th.return_margin <= ret[1] and ret[2] <= th.return_margin
+            and worst >= -th.unit_loss
+        ),  # fmt: skip
+    }
+    failed = [c for c in CRITERIA if not ok[c]]
+    pooled = {
+        "a1_gap_iqm": iqm,
+        "a1_gap_iqm_lo": iqm_lo,
+        "a1_gap_iqm_hi": iqm_hi,
+        "d_success": succ[0],
+        "d_success_lo": succ[1],
+        "d_success_hi": succ[2],
+        "d_return": ret[0],
+        "d_return_lo": ret[1],
+        "d_return_hi": ret[2],
+        "worst_unit_d_success": worst,
+        "exact_min": min(exact) if exact else float("nan"),
+        "units": float(len(units)),
+    }
+    return Verdict("fail" if failed else "pass", failed, table, pooled)
+
+
+def arena_row(units: list[Unit], rng: np.random.Generator, replicates: int) -> dict[str, float]:
+    """Per arena: mean a1, t5 (and the floor's) over seeds, paired differences with 90 % CIs."""
+    succ = hierarchical_bootstrap({"x": [u.d_success for u in units]}, rng, replicates, 0.90)
+    ret = hierarchical_bootstrap({"x": [u.d_return for u in units]}, rng, replicates, 0.90)
+    return {
+        "a1": float(np.mean([u.a1 for u in units])),
+        "a1_floor": float(np.mean([u.a1_floor for u in units])),
+        "t5": float(np.mean([u.t5 for u in units])),
+        "t5_floor": float(np.mean([u.t5_floor for u in units])),
+        "d_success": succ[0],
+        "d_success_lo": succ[1],
+        "d_success_hi": succ[2],
+        "d_return": ret[0],
+        "d_return_lo": ret[1],
+        "d_return_hi": ret[2],
+        "seeds": float(len(units)),
+    }

@@ -1,0 +1,111 @@
+"""The Hypothesis 2 verdict: hand-made units, and the unit measures on a real arena."""
+
+import numpy as np
+import pytest
+
+from pipeline.arena.episodes import make_arena_batch
+from pipeline.skills.h2 import H2Settings, unit_measures
+from pipeline.skills.verdict import Thresholds, Unit, decide
+
+TH = Thresholds(
+    exact_agreement=1.0,
+    a1_margin=-0.03,
+    a1_min=0.90,
+    t5_margin=0.01,
+    success_margin=0.03,
+    return_margin=1.0,
+    unit_loss=0.10,
+    replicates=500,
+    seed=0,
+)
+ARENAS = ("obstacles", "wall_hole", "corridor")
+
+
+def units(a1, t5, lose_share, exact=1.0, seeds=3, starts=400):
+    """Units whose composite fails on ``lose_share`` of the starts where pi_M succeeds."""
+    out = []
+    for arena in ARENAS:
+        for seed in range(seeds):
+            d = np.zeros(starts)
+            d[: int(lose_share * starts)] = -1.0
+            out.append(
+                Unit(
+                    arena,
+                    seed,
+                    a1,
+                    a1_floor=0.93,
+                    t5=t5,
+                    t5_floor=0.02,
+                    d_success=d,
+                    d_return=60.0 * d,
+                    exact=exact,
+                )  # fmt: skip
+            )
+    return out
+
+
+def test_pi_m_prime_equal_to_pi_m_passes_every_criterion():
+    v = decide(units(a1=1.0, t5=0.0, lose_share=0.0), TH)
+    assert v.verdict == "pass" and v.failed == []
+    assert v.pooled["d_success"] == v.pooled["d_success_lo"] == 0.0
+    assert set(v.arenas) == set(ARENAS) and v.arenas["corridor"]["seeds"] == 3
+
+
+def test_a_policy_that_always_turns_fails_b_c_and_d():
+    v = decide(units(a1=0.30, t5=0.40, lose_share=0.6), TH)
+    assert v.verdict == "fail" and v.failed == ["b", "c", "d"]
+
+
+def test_a_broken_construction_fails_a_alone():
+    v = decide(units(a1=1.0, t5=0.0, lose_share=0.0, exact=0.97), TH)
+    assert v.failed == ["a"]
+
+
+def test_a_small_loss_inside_the_margin_passes_and_one_outside_fails():
+    assert decide(units(a1=0.95, t5=0.02, lose_share=0.01), TH).verdict == "pass"
+    assert decide(units(a1=0.95, t5=0.02, lose_share=0.05), TH).failed == ["d"]
+
+
+def test_agents_without_an_exact_model_skip_a():
+    assert decide(units(a1=1.0, t5=0.0, lose_share=0.0, exact=None), TH).verdict == "pass"
+
+
+def test_no_unit_is_refused():
+    with pytest.raises(ValueError, match="no Hypothesis 2 unit"):
+        decide([], TH)
+
+
+def towards_light(obs):
+    bearing = np.asarray(obs)[:, 1]
+    return np.where(bearing > 0.3, 1, np.where(bearing < -0.3, 2, 0))
+
+
+def always_left(obs):
+    return np.ones(len(obs), dtype=np.int64)
+
+
+def test_unit_measures_of_pi_m_itself_and_of_always_turning_in_a_real_arena():
+    """The whole open arena as the skill: pi_M' = pi_M costs nothing, always-left loses."""
+    batch = make_arena_batch("open", copies=16)
+    try:
+        starts = batch.sample_starts(np.random.default_rng(1), 32)
+        metrics, arrays = unit_measures(
+            batch,
+            towards_light,
+            {"same": towards_light, "left": always_left},
+            lambda obs: np.ones(len(obs), dtype=bool),
+            starts,
+            H2Settings(starts=32, visits=64, loss_small=1.0, loss_large=5.0),
+            0.98,
+            np.random.default_rng(2),
+        )
+    finally:
+        batch.close()
+    assert metrics["skill/h2/pi_m_success"] == 1.0 and metrics["skill/h2/visits"] == 64
+    assert metrics["skill/same/a1"] == 1.0 and metrics["skill/same/mean_loss"] == 0.0
+    assert metrics["skill/same/d_success"] == 0.0 and metrics["skill/same/mcnemar_p"] == 1.0
+    assert metrics["skill/left/mean_loss"] > 0 and metrics["skill/left/paired_success"] < 0.5
+    lost = metrics["skill/left/mcnemar_only_pi_m"]
+    assert lost == metrics["skill/left/timeouts"] + metrics["skill/left/boundary_exits"] > 16
+    assert metrics["skill/left/mcnemar_p"] < 0.001
+    assert np.array_equal(arrays["success_same"], arrays["success_pi_m"])
