@@ -3,17 +3,18 @@
 # files it composes (DVC only watches them; conf/ stays the one source of truth) and its
 # deps the code it runs and the artefacts it reads. Paths: pipeline/study.py.
 vars:
-  - conf/study.yaml          # name, seed, experiment, arenas, agents, skill_agents, skills
+  - conf/study.yaml          # name, seeds, units, experiment, arenas, agents, skill_agents, skills
 
 stages:
   train:                     # Hypothesis 1: one universal RF, one learner, every arena
     matrix:
       arena: ${arenas}
       agent: ${agents}
+      seed: ${seeds}
     cmd: >-
       python -m pipeline.stages.train arena=${item.arena} agent=${item.agent}
-      seed=${seed} experiment=${experiment}
-      out_dir=artifacts/train/${item.arena}-${item.agent}-seed${seed}
+      seed=${item.seed} experiment=${experiment}
+      out_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
     deps:                    # the code of a stage that runs an agent (pipeline/agents: the plugins)
       - pipeline/stages/train.py
       - pipeline/stages/__init__.py
@@ -35,18 +36,19 @@ stages:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:
     outs:
-      - artifacts/train/${item.arena}-${item.agent}-seed${seed}
+      - artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
 
   extract:                   # the skill RF of each trained policy (both exit rules)
     matrix:
       arena: ${arenas}
       agent: ${skill_agents}
       skill: ${skills}
+      seed: ${seeds}
     cmd: >-
       python -m pipeline.stages.extract arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} seed=${seed} experiment=${experiment}
-      train_dir=artifacts/train/${item.arena}-${item.agent}-seed${seed}
-      out_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+      skill=${item.skill} seed=${item.seed} experiment=${experiment}
+      train_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
+      out_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
     deps:
       - pipeline/stages/extract.py
       - pipeline/stages/skill_inputs.py
@@ -57,7 +59,7 @@ stages:
       - pipeline/mdp
       - pipeline/agents
       - pipeline/arena
-      - artifacts/train/${item.arena}-${item.agent}-seed${seed}
+      - artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
     params:
       - conf/extract.yaml:
       - conf/skill/${item.skill}.yaml:
@@ -67,7 +69,7 @@ stages:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:
     outs:
-      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
 
   retrain:                   # pi_M' from scratch on the skill MDP M', one run per exit rule
     matrix:
@@ -75,11 +77,12 @@ stages:
       agent: ${skill_agents}
       skill: ${skills}
       rule: [paper, exit_value]
+      seed: ${seeds}
     cmd: >-
       python -m pipeline.stages.retrain arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} rule=${item.rule} seed=${seed} experiment=${experiment}
-      extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
-      out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${seed}
+      skill=${item.skill} rule=${item.rule} seed=${item.seed} experiment=${experiment}
+      extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
+      out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${item.seed}
     deps:
       - pipeline/stages/retrain.py
       - pipeline/stages/skill_inputs.py
@@ -91,7 +94,7 @@ stages:
       - pipeline/agents
       - pipeline/arena
       - conf/retrain_agent        # the budget on M' of agents that have one (dqn)
-      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
     params:
       - conf/retrain.yaml:
       - conf/skill/${item.skill}.yaml:
@@ -101,21 +104,24 @@ stages:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:
     outs:
-      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${seed}
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${item.seed}
 
   verify:                    # Hypothesis 2: pi_M' against pi_M on the skill, both rules
     matrix:
       arena: ${arenas}
       agent: ${skill_agents}
       skill: ${skills}
+      unit: ${units}             # a seed and its noise floor (pi_M of another seed)
     cmd: >-
       python -m pipeline.stages.verify arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} seed=${seed} experiment=${experiment}
-      train_dir=artifacts/train/${item.arena}-${item.agent}-seed${seed}
-      extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
-      retrain_dirs.paper=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${seed}
-      retrain_dirs.exit_value=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${seed}
-      out_dir=artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+      skill=${item.skill} seed=${item.unit.seed} experiment=${experiment}
+      train_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.unit.seed}
+      extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
+      retrain_dirs.paper=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${item.unit.seed}
+      retrain_dirs.exit_value=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${item.unit.seed}
+      reference_train_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.unit.floor}
+      reference_seed=${item.unit.floor}
+      out_dir=artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
     deps:
       - pipeline/stages/verify.py
       - pipeline/stages/skill_inputs.py
@@ -126,10 +132,11 @@ stages:
       - pipeline/mdp
       - pipeline/agents
       - pipeline/arena
-      - artifacts/train/${item.arena}-${item.agent}-seed${seed}
-      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${seed}
-      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${seed}
-      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${seed}
+      - artifacts/train/${item.arena}-${item.agent}-seed${item.unit.seed}
+      - artifacts/train/${item.arena}-${item.agent}-seed${item.unit.floor}
+      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${item.unit.seed}
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${item.unit.seed}
     params:
       - conf/verify.yaml:
       - conf/skill/${item.skill}.yaml:
@@ -139,7 +146,7 @@ stages:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:
     outs:
-      - artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${seed}
+      - artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
 
   transfer:                  # every policy of the study evaluated in every arena
     cmd: python -m pipeline.stages.transfer experiment=${experiment}
@@ -159,11 +166,13 @@ stages:
     outs:
       - artifacts/transfer
 
-  report:                    # reports/index.md: Fig. 1-3, tables, transfer matrix
+  report:                    # reports/index.md: Fig. 1-3, tables, transfer matrix, H2 verdict
     cmd: python -m pipeline.stages.report experiment=${experiment}
     deps:
       - pipeline/stages/report.py
       - pipeline/report.py
+      - pipeline/skills/verdict.py
+      - pipeline/skills/stats.py
       - pipeline/study.py
       - pipeline/plots.py
       - conf/arena                # Fig. 1 draws the layouts
@@ -173,6 +182,7 @@ stages:
       - artifacts/transfer
     params:
       - conf/report.yaml:
+      - conf/verify.yaml:       # its verdict block: the thresholds
       - conf/study.yaml:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:

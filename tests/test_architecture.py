@@ -17,7 +17,13 @@ LAYERS = [
     ("pipeline.arena", "pipeline.parallel", "pipeline.tracking", "pipeline.plots"),
     ("pipeline.skills",),
     ("pipeline.agents",),
-    ("pipeline.report", "pipeline.sweep", "pipeline.bench", "pipeline.schema"),
+    (
+        "pipeline.report",
+        "pipeline.h2_report",
+        "pipeline.sweep",
+        "pipeline.bench",
+        "pipeline.schema",
+    ),
     ("pipeline.stages", "pipeline"),  # the package root registers the Gymnasium envs
 ]
 

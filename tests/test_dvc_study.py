@@ -12,10 +12,12 @@ import pytest
 import yaml
 
 from pipeline.config import CONF_DIR
+from pipeline.mdp.rules import RULE_NAMES as RULES
 
 REPO = CONF_DIR.parent
 ARENAS = ["obstacles", "corridor"]
 AGENTS = ["qlearning", "dqn"]
+SEEDS = [0, 1]
 pytestmark = pytest.mark.slow
 
 
@@ -45,6 +47,7 @@ def clone(tmp_path_factory) -> Path:
             shutil.copy2(REPO / name, dest / name)
     study = yaml.safe_load((dest / "conf/study.yaml").read_text())
     study.update(experiment="smoke", arenas=ARENAS, agents=AGENTS, skill_agents=AGENTS)
+    study.update(seeds=SEEDS, units=[{"seed": 0, "floor": 1}, {"seed": 1, "floor": 0}])
     (dest / "conf/study.yaml").write_text(yaml.safe_dump(study))
     sh(dest, "git", "init", "-q")
     sh(dest, "git", "add", "-A")
@@ -61,16 +64,12 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
     ran = {
         line.split("'")[1] for line in first_repro.splitlines() if line.startswith("Running stage")
     }
+    runs = [(a, g, s) for a in ARENAS for g in AGENTS for s in SEEDS]
     assert ran == {
-        *(f"train@{a}-{g}" for a in ARENAS for g in AGENTS),
-        *(f"extract@{a}-{g}-near_obstacle" for a in ARENAS for g in AGENTS),
-        *(
-            f"retrain@{a}-{g}-near_obstacle-{r}"
-            for a in ARENAS
-            for g in AGENTS
-            for r in ("paper", "exit_value")
-        ),
-        *(f"verify@{a}-{g}-near_obstacle" for a in ARENAS for g in AGENTS),
+        *(f"train@{a}-{g}-{s}" for a, g, s in runs),
+        *(f"extract@{a}-{g}-near_obstacle-{s}" for a, g, s in runs),
+        *(f"retrain@{a}-{g}-near_obstacle-{r}-{s}" for a, g, s in runs for r in RULES),
+        *(f"verify@{a}-{g}-near_obstacle-unit{s}" for a, g, s in runs),
         "transfer",
         "report",
     }
@@ -79,6 +78,15 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
         assert f"({figure}.png)" in index and (clone / f"reports/{figure}.png").is_file()
     summary = json.loads((clone / "reports/summary.json").read_text())
     assert set(summary) >= {f"h1/{a}/qlearning/success_rate" for a in ARENAS}
+    for agent in AGENTS:  # the Hypothesis 2 verdict of every agent x rule, whatever it is
+        for rule in RULES:
+            assert summary[f"h2/{agent}/{rule}/verdict"] in ("pass", "fail")
+            assert set(summary[f"h2/{agent}/{rule}/failed"]) <= {"a", "b", "c", "d"}
+            for arena in ARENAS:
+                assert summary[f"h2/{agent}/{rule}/{arena}/seeds"] == len(SEEDS)
+                lo, hi = (summary[f"h2/{agent}/{rule}/{arena}/d_success_{b}"] for b in ("lo", "hi"))
+                assert lo <= summary[f"h2/{agent}/{rule}/{arena}/d_success"] <= hi
+    assert "The verdict: does pi_M' match pi_M" in index
     transfer = json.loads((clone / "artifacts/transfer/transfer.json").read_text())
     assert set(transfer) == set(AGENTS)
     assert set(transfer["dqn"]) == set(ARENAS)
@@ -117,12 +125,13 @@ def test_editing_one_arena_marks_only_its_stages_and_the_summaries(clone, first_
         *(
             f"{stage}@corridor-{agent}{rest}"
             for agent in AGENTS
+            for seed in SEEDS
             for stage, rest in (
-                ("train", ""),
-                ("extract", "-near_obstacle"),
-                ("retrain", "-near_obstacle-paper"),
-                ("retrain", "-near_obstacle-exit_value"),
-                ("verify", "-near_obstacle"),
+                ("train", f"-{seed}"),
+                ("extract", f"-near_obstacle-{seed}"),
+                ("retrain", f"-near_obstacle-paper-{seed}"),
+                ("retrain", f"-near_obstacle-exit_value-{seed}"),
+                ("verify", f"-near_obstacle-unit{seed}"),
             )
         ),
         "transfer",  # every policy in every arena

@@ -51,20 +51,28 @@ def dvc_stages():
 
 
 def test_dvc_yaml_runs_every_case_of_the_study_into_the_study_paths(dvc_stages):
-    seed = STUDY["seed"]
-    runs = [(a, g) for a in STUDY["arenas"] for g in STUDY["agents"]]
+    seeds = STUDY["seeds"]
+    runs = [(a, g, s) for a in STUDY["arenas"] for g in STUDY["agents"] for s in seeds]
     cases = [
-        (a, g, k) for a in STUDY["arenas"] for g in STUDY["skill_agents"] for k in STUDY["skills"]
+        (a, g, k, s)
+        for a in STUDY["arenas"]
+        for g in STUDY["skill_agents"]
+        for k in STUDY["skills"]
+        for s in seeds
     ]
     expected = {
-        **{f"train@{a}-{g}": train_dir(a, g, seed) for a, g in runs},
-        **{f"extract@{a}-{g}-{k}": extract_dir(a, g, k, seed) for a, g, k in cases},
+        **{f"train@{a}-{g}-{s}": train_dir(a, g, s) for a, g, s in runs},
+        **{f"extract@{a}-{g}-{k}-{s}": extract_dir(a, g, k, s) for a, g, k, s in cases},
         **{
-            f"retrain@{a}-{g}-{k}-{r}": retrain_dir(a, g, k, r, seed)
-            for a, g, k in cases
+            f"retrain@{a}-{g}-{k}-{r}-{s}": retrain_dir(a, g, k, r, s)
+            for a, g, k, s in cases
             for r in ("paper", "exit_value")
         },
-        **{f"verify@{a}-{g}-{k}": verify_dir(a, g, k, seed) for a, g, k in cases},
+        **{
+            f"verify@{a}-{g}-{k}-unit{i}": verify_dir(a, g, k, u["seed"])
+            for a, g, k, _ in cases[:: len(seeds)]
+            for i, u in enumerate(STUDY["units"])
+        },
         "transfer": transfer_dir(),
         "report": Path("reports"),
     }
@@ -76,6 +84,12 @@ def test_dvc_yaml_runs_every_case_of_the_study_into_the_study_paths(dvc_stages):
         assert f"experiment={STUDY['experiment']}" in cmd, name
         if "@" in name:
             assert f"out_dir={outs[0]}" in cmd.split(), name
+
+
+def test_every_seed_is_a_unit_once_with_the_floor_of_another_seed():
+    assert [u["seed"] for u in STUDY["units"]] == STUDY["seeds"]
+    assert all(u["floor"] in STUDY["seeds"] and u["floor"] != u["seed"] for u in STUDY["units"])
+    assert STUDY["seed"] in STUDY["seeds"]  # the tables' seed is one of the study's
 
 
 @pytest.mark.parametrize("name", ["config", "extract", "retrain", "verify", "transfer", "report"])

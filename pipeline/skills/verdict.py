@@ -102,8 +102,10 @@ def decide(units: list[Unit], th: Thresholds) -> Verdict:
         "b": iqm_lo >= th.a1_margin and all(r["a1"] >= th.a1_min for r in table.values()),
         "c": all(r["t5"] <= r["t5_floor"] + th.t5_margin for r in table.values()),
         "d": (
-            -th.success_margin <= succ[1] and succ[2] <= th.success_margin
-            and -th.return_margin <= ret[1] and ret[2] <= th.return_margin
+            -th.success_margin <= succ[1]
+            and succ[2] <= th.success_margin
+            and -th.return_margin <= ret[1]
+            and ret[2] <= th.return_margin
             and worst >= -th.unit_loss
         ),  # fmt: skip
     }

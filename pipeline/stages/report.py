@@ -17,9 +17,10 @@ import hydra
 from omegaconf import DictConfig
 
 from pipeline.arena.layout import load_layout
-from pipeline.config import load_group
+from pipeline.config import CONF_DIR, container, load_group
+from pipeline.h2_report import judge, reading, summary_keys, verdict_table
 from pipeline.io import atomic_path, save_csv, save_figure, save_json, save_text
-from pipeline.mdp import RULES
+from pipeline.mdp.rules import RULE_NAMES
 from pipeline.report import (
     AGREEMENT_BARS,
     agreement_figure,
@@ -32,6 +33,7 @@ from pipeline.report import (
     read_json,
     transfer_table,
 )
+from pipeline.skills.verdict import Thresholds
 from pipeline.stages import run_or_exit, tracked_stage
 from pipeline.study import extract_dir, train_dir, transfer_dir, verify_dir
 from pipeline.tracking import git_commit
@@ -61,7 +63,28 @@ def gather(cfg: DictConfig) -> dict[str, Any]:
     }
 
 
-def index_md(cfg: DictConfig, data: dict[str, Any], h2_rows: list[dict[str, Any]]) -> str:
+def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str]:
+    """The Hypothesis 2 verdict of every skill agent x skill x rule: summary keys, markdown."""
+    from omegaconf import OmegaConf
+
+    s, root = cfg.study, Path(cfg.artifacts)
+    th = Thresholds(**container(OmegaConf.load(CONF_DIR / "verify.yaml").verdict))
+    judged, readings, summary = {}, [], {}
+    for agent in s.skill_agents:
+        for skill in s.skills:
+            for rule in RULE_NAMES:
+                case = f"{agent}/{rule}" if len(s.skills) == 1 else f"{agent}/{skill}/{rule}"
+                v, rows = judge(s, root, agent, skill, rule, th)
+                judged[case] = v
+                summary.update(summary_keys(f"h2/{case}", v))
+                readings.append(reading(case, v, rows, th))
+    text = "\n\n".join([verdict_table(judged), *readings])
+    return summary, text
+
+
+def index_md(
+    cfg: DictConfig, data: dict[str, Any], h2_rows: list[dict[str, Any]], verdict_md: str
+) -> str:
     """``reports/index.md``: the study's numbers and figures."""
     s = cfg.study
     h1 = [{"arena": arena, "agent": agent, **m} for (arena, agent), m in data["train"].items()]
@@ -111,6 +134,17 @@ def index_md(cfg: DictConfig, data: dict[str, Any], h2_rows: list[dict[str, Any]
             "",
             "![agreement](agreement.png)",
             "",
+            "### The verdict: does pi_M' match pi_M where it matters?",
+            "",
+            f"Over seeds {list(s.seeds)}: every unit (arena x seed) compares pi_M' of each "
+            "rule with pi_M against the simulator (one-step losses on pi_M's skill visits, "
+            "rolled out exactly; the paired composite on the same starts) and with the "
+            "noise floor, pi_M of another seed used inside the skill. Criteria and "
+            "thresholds: `conf/verify.yaml` (`verdict`), docs/skills.md. The exact-model "
+            "agreement checks that M' is built right; it says nothing of learned policies.",
+            "",
+            verdict_md,
+            "",
             "### Fig. 3: the skill RF (dots: observed exits of M', coloured by their reward)",
             "",
             "![skill RF](fig3_skill_rf.png)",
@@ -132,8 +166,9 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     """Write the report of the study into ``out_dir``."""
     s, root, out = cfg.study, Path(cfg.artifacts), Path(cfg.out_dir)
     data = gather(cfg)  # a missing artefact stops us before anything is written
+    h2_summary, verdict_md = verdicts(cfg)
     layouts = [load_layout(load_group("arena", a)) for a in s.arenas]
-    h2_rows = agreement_rows(data["verify"], list(RULES))
+    h2_rows = agreement_rows(data["verify"], list(RULE_NAMES))
     save_figure(out / "fig1_arenas.png", arenas_figure(layouts, float(cfg.rf.k_min)))
     trajectories = {
         (agent, arena): train_dir(arena, agent, s.seed, root) / "trajectories.png"
@@ -175,8 +210,9 @@ def run(cfg: DictConfig) -> dict[str, Any]:
             if not math.isnan(r[column])  # a DQN has no exact model: no key, not NaN
         },
     }
+    summary.update(h2_summary)
     save_json(out / "summary.json", summary)
-    save_text(out / "index.md", index_md(cfg, data, h2_rows))
+    save_text(out / "index.md", index_md(cfg, data, h2_rows, verdict_md))
     log.info("report of %s -> %s", s.name, out / "index.md")
     return summary
 

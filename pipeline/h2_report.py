@@ -1,0 +1,147 @@
+"""The Hypothesis 2 verdict in the report: units from the verify stages, tables, readings.
+
+For every skill agent x skill x exit rule of the study, the units (arena x seed) are read
+from each verify stage's ``verify.json`` and ``h2.npz``
+(:func:`~pipeline.skills.h2.unit_measures`), judged by
+:func:`~pipeline.skills.verdict.decide`, and written as ``summary.json`` keys
+(``h2/<agent>/<rule>/...``), a verdict table and a plain reading that explains every FAIL:
+which criteria, whether the failure replicates over seeds, how the composite fails
+(boundary exits or time-outs), what pi_M' earns in M' against pi_M, and the smallest
+effect the design resolves.
+"""
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.io import load_npz
+from pipeline.report import fmt, markdown_table, read_json
+from pipeline.skills.verdict import Thresholds, Unit, Verdict, decide
+from pipeline.study import retrain_dir, verify_dir
+
+#: The per-arena figures of a verdict that ``summary.json`` keeps.
+ARENA_KEYS = (
+    "a1", "a1_floor", "t5", "t5_floor", "d_success", "d_success_lo", "d_success_hi",
+    "d_return", "d_return_lo", "d_return_hi", "seeds",
+)  # fmt: skip
+WHAT = {
+    "a": "the exact-model check of the M' construction (exit_value agreement below 1)",
+    "b": "one-step agreement: pi_M' picks an action costing pi_M more than the floor does",
+    "c": "large one-step losses (> loss_large) more often than the floor",
+    "d": "the paired composite is not equivalent to pi_M in success or return",
+}
+
+
+def read_unit(verify: Path, arena: str, seed: int, rule: str) -> tuple[Unit, dict[str, float]]:
+    """One unit of ``rule`` from a verify stage's ``out_dir``, and its ``verify.json``."""
+    m = read_json(verify / "verify.json")
+    if "skill/floor/a1" not in m:
+        raise ValueError(
+            f"{verify}/verify.json has no floor (skill/floor/*): run verify with "
+            "reference_train_dir and reference_seed (dvc repro verify)"
+        )
+    _, h2 = load_npz(verify / "h2.npz")
+    exact = [m[k] for k in m if k.startswith("skill/exact/exit_value/agreement_")]
+    unit = Unit(
+        arena,
+        seed,
+        a1=m[f"skill/{rule}/a1"],
+        a1_floor=m["skill/floor/a1"],
+        t5=m[f"skill/{rule}/t5"],
+        t5_floor=m["skill/floor/t5"],
+        d_success=h2[f"success_{rule}"].astype(float) - h2["success_pi_m"],
+        d_return=h2[f"return_{rule}"] - h2["return_pi_m"],
+        exact=min(exact) if exact else None,
+    )
+    return unit, m
+
+
+def judge(
+    study: Any, root: Path, agent: str, skill: str, rule: str, th: Thresholds
+) -> tuple[Verdict, list[dict[str, Any]]]:
+    """The verdict of one agent x skill x rule and one row per unit (for the reading)."""
+    units, rows = [], []
+    for arena in study.arenas:
+        for seed in study.seeds:
+            unit, m = read_unit(verify_dir(arena, agent, skill, seed, root), arena, seed, rule)
+            retrain = read_json(retrain_dir(arena, agent, skill, rule, seed, root) / "metrics.json")
+            units.append(unit)
+            rows.append(
+                {
+                    "arena": arena,
+                    "seed": seed,
+                    "a1": unit.a1,
+                    "a1 floor": unit.a1_floor,
+                    "t5": unit.t5,
+                    "t5 floor": unit.t5_floor,
+                    "d success": float(unit.d_success.mean()),
+                    "McNemar p": m[f"skill/{rule}/mcnemar_p"],
+                    "lost / won": f"{m[f'skill/{rule}/mcnemar_only_pi_m']:.0f} / "
+                    f"{m[f'skill/{rule}/mcnemar_only_composite']:.0f}",
+                    "boundary / time-out": f"{m[f'skill/{rule}/boundary_exits']:.0f} / "
+                    f"{m[f'skill/{rule}/timeouts']:.0f}",
+                    "M' return pi_M' / pi_M": f"{retrain['retrain/mean_return']:.2f} / "
+                    f"{retrain['retrain/pi_m_mean_return']:.2f}",
+                }
+            )
+    return decide(units, th), rows
+
+
+def summary_keys(prefix: str, v: Verdict) -> dict[str, Any]:
+    """``summary.json`` entries of one verdict under ``prefix`` (``h2/<agent>/<rule>``)."""
+    out: dict[str, Any] = {f"{prefix}/verdict": v.verdict, f"{prefix}/failed": v.failed}
+    out.update({f"{prefix}/{k}": val for k, val in v.pooled.items() if not np.isnan(val)})
+    for arena, row in v.arenas.items():
+        out.update({f"{prefix}/{arena}/{k}": row[k] for k in ARENA_KEYS})
+    return out
+
+
+def verdict_table(verdicts: Mapping[str, Verdict]) -> str:
+    """One row per agent x rule: the verdict, the failed criteria and the pooled figures."""
+    rows = [
+        {
+            "case": case,
+            "verdict": v.verdict.upper(),
+            "failed": ", ".join(v.failed) or "–",
+            "IQM a1 - floor [95% CI]": f"{fmt(v.pooled['a1_gap_iqm'])} "
+            f"[{fmt(v.pooled['a1_gap_iqm_lo'])}, {fmt(v.pooled['a1_gap_iqm_hi'])}]",
+            "d success [90% CI]": f"{fmt(v.pooled['d_success'])} "
+            f"[{fmt(v.pooled['d_success_lo'])}, {fmt(v.pooled['d_success_hi'])}]",
+            "d return [90% CI]": f"{v.pooled['d_return']:.2f} "
+            f"[{v.pooled['d_return_lo']:.2f}, {v.pooled['d_return_hi']:.2f}]",
+            "units": f"{v.pooled['units']:.0f}",
+        }
+        for case, v in verdicts.items()
+    ]
+    columns = ["case", "verdict", "failed", "IQM a1 - floor [95% CI]", "d success [90% CI]"]
+    return markdown_table(rows, [*columns, "d return [90% CI]", "units"])
+
+
+def reading(case: str, v: Verdict, rows: Sequence[dict[str, Any]], th: Thresholds) -> str:
+    """The plain reading of one verdict: what holds, and for a FAIL why."""
+    half = (v.pooled["d_success_hi"] - v.pooled["d_success_lo"]) / 2
+    lines = [
+        f"**{case}: {v.verdict.upper()}.** With {v.pooled['units']:.0f} units the paired "
+        f"success difference is resolved to +-{half:.3f} (half the 90 % CI; the margin is "
+        f"+-{th.success_margin}).",
+    ]
+    for criterion in v.failed:
+        why = _replication(criterion, v, rows, th)
+        lines.append(f"- failed ({criterion}): {WHAT[criterion]}; {why}")
+    lines += ["", markdown_table(rows, list(rows[0])) if rows else ""]
+    return "\n".join(lines)
+
+
+def _replication(criterion: str, v: Verdict, rows: Sequence[dict[str, Any]], th: Thresholds) -> str:
+    if criterion == "b":
+        bad = [r for r in rows if r["a1"] < th.a1_min or r["a1"] - r["a1 floor"] < th.a1_margin]
+    elif criterion == "c":
+        bad = [r for r in rows if r["t5"] > r["t5 floor"] + th.t5_margin]
+    elif criterion == "d":
+        bad = [r for r in rows if r["d success"] < -th.success_margin]
+    else:
+        return f"lowest exact agreement {fmt(v.pooled['exact_min'])}"
+    where = ", ".join(f"{r['arena']} seed {r['seed']}" for r in bad) or "no single unit"
+    return f"{len(bad)} of {len(rows)} units fail it on their own ({where})"
