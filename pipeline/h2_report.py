@@ -145,3 +145,17 @@ def _replication(criterion: str, v: Verdict, rows: Sequence[dict[str, Any]], th:
         return f"lowest exact agreement {fmt(v.pooled['exact_min'])}"
     where = ", ".join(f"{r['arena']} seed {r['seed']}" for r in bad) or "no single unit"
     return f"{len(bad)} of {len(rows)} units fail it on their own ({where})"
+
+
+def loss_visits(
+    study: Any, root: Path, agent: str, skill: str, policies: Sequence[str]
+) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """``{arena: {policy: (xy, loss)}}`` of pi_M's skill visits over the study's seeds."""
+    out: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
+    for arena in study.arenas:
+        arrays = [
+            load_npz(verify_dir(arena, agent, skill, s, root) / "h2.npz")[1] for s in study.seeds
+        ]
+        xy = np.concatenate([a["visit_pose"][:, :2] for a in arrays])
+        out[arena] = {p: (xy, np.concatenate([a[f"loss_{p}"] for a in arrays])) for p in policies}
+    return out

@@ -63,3 +63,40 @@ def skill_rf_figure(
         bar.set_label("reward on leaving the skill (lighter = higher)")
     fig.suptitle(f"{title}: {len(keep)} of {n} exits", fontsize=10)
     return fig
+
+
+def loss_figure(
+    layouts: Mapping[str, Layout],
+    k_min: float,
+    visits: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray]]],
+    large: float,
+    title: str,
+) -> plt.Figure:
+    """Where pi_M''s action costs pi_M more than ``large``: one panel per arena x policy.
+
+    ``visits[arena][policy]`` is ``(xy, loss)`` of the skill visits of pi_M (all seeds);
+    grey dots are every visit, coloured ones those with ``loss > large`` (by the loss).
+    """
+    arenas, policies = list(visits), list(next(iter(visits.values())))
+    fig, axes = plt.subplots(
+        len(policies), len(arenas), figsize=(3.6 * len(arenas) + 0.8, 3.4 * len(policies)),
+        squeeze=False,
+    )  # fmt: skip
+    dots = None
+    for j, arena in enumerate(arenas):
+        for i, policy in enumerate(policies):
+            ax = axes[i, j]
+            xy, loss = visits[arena][policy]
+            draw_layout(ax, layouts[arena], k_min)
+            ax.scatter(xy[:, 0], xy[:, 1], s=2, c="0.8", linewidths=0, zorder=2)
+            big = loss > large
+            dots = ax.scatter(
+                xy[big, 0], xy[big, 1], c=loss[big], cmap="magma_r", vmin=large,
+                vmax=max(large * 4, large + 1e-9), s=9, linewidths=0, zorder=3,
+            )  # fmt: skip
+            ax.set_title(f"{arena}, {policy}: {big.mean():.1%} > {large:g}", fontsize=9)
+    if dots is not None:
+        bar = fig.colorbar(dots, ax=axes.ravel().tolist(), shrink=0.8, pad=0.02)
+        bar.set_label("one-step loss Q(pose, pi_M) - Q(pose, pi)")
+    fig.suptitle(title, fontsize=10)
+    return fig

@@ -6,7 +6,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 T = TypeVar("T")
 log = logging.getLogger(__name__)
@@ -55,10 +55,11 @@ def tracked_stage(
             result = run(cfg)
             out = Path(cfg.out_dir)
             tracker.log_outputs(out, metrics_file)
-            if "agent" in cfg:
+            agent = OmegaConf.select(cfg, "agent.name")  # stages of one agent
+            if agent is not None:
                 from pipeline.agents import registry
 
-                registry.get(str(cfg.agent.name)).log_model(tracker, out)
+                registry.get(str(agent)).log_model(tracker, out)
         return result
 
     return tracked

@@ -18,7 +18,7 @@ from omegaconf import DictConfig
 
 from pipeline.arena.layout import load_layout
 from pipeline.config import CONF_DIR, container, load_group
-from pipeline.h2_report import judge, reading, summary_keys, verdict_table
+from pipeline.h2_report import judge, loss_visits, reading, summary_keys, verdict_table
 from pipeline.io import atomic_path, save_csv, save_figure, save_json, save_text
 from pipeline.mdp.rules import RULE_NAMES
 from pipeline.report import (
@@ -33,6 +33,7 @@ from pipeline.report import (
     read_json,
     transfer_table,
 )
+from pipeline.skills.figures import loss_figure
 from pipeline.skills.verdict import Thresholds
 from pipeline.stages import run_or_exit, tracked_stage
 from pipeline.study import extract_dir, train_dir, transfer_dir, verify_dir
@@ -63,13 +64,19 @@ def gather(cfg: DictConfig) -> dict[str, Any]:
     }
 
 
-def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str]:
-    """The Hypothesis 2 verdict of every skill agent x skill x rule: summary keys, markdown."""
+def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
+    """The Hypothesis 2 verdict of every skill agent x skill x rule.
+
+    Returns the ``summary.json`` keys, the markdown and the figures of the large one-step
+    losses (file name -> figure), all read before anything is written.
+    """
     from omegaconf import OmegaConf
 
     s, root = cfg.study, Path(cfg.artifacts)
-    th = Thresholds(**container(OmegaConf.load(CONF_DIR / "verify.yaml").verdict))
-    judged, readings, summary = {}, [], {}
+    verify_cfg = OmegaConf.load(CONF_DIR / "verify.yaml")
+    th = Thresholds(**container(verify_cfg.verdict))
+    layouts = {a: load_layout(load_group("arena", a)) for a in s.arenas}
+    judged, readings, summary, figures = {}, [], {}, {}
     for agent in s.skill_agents:
         for skill in s.skills:
             for rule in RULE_NAMES:
@@ -78,8 +85,14 @@ def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str]:
                 judged[case] = v
                 summary.update(summary_keys(f"h2/{case}", v))
                 readings.append(reading(case, v, rows, th))
+            name = f"h2_losses_{agent}_{skill}.png"
+            visits = loss_visits(s, root, agent, skill, [*RULE_NAMES, "floor"])
+            large = float(verify_cfg.h2.loss_large)
+            title = f"{agent} / {skill}: skill visits of pi_M (seeds {list(s.seeds)})"
+            figures[name] = loss_figure(layouts, float(cfg.rf.k_min), visits, large, title)
+            readings.append(f"![large one-step losses, {agent} / {skill}]({name})")
     text = "\n\n".join([verdict_table(judged), *readings])
-    return summary, text
+    return summary, text, figures
 
 
 def index_md(
@@ -166,7 +179,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     """Write the report of the study into ``out_dir``."""
     s, root, out = cfg.study, Path(cfg.artifacts), Path(cfg.out_dir)
     data = gather(cfg)  # a missing artefact stops us before anything is written
-    h2_summary, verdict_md = verdicts(cfg)
+    h2_summary, verdict_md, h2_figures = verdicts(cfg)
     layouts = [load_layout(load_group("arena", a)) for a in s.arenas]
     h2_rows = agreement_rows(data["verify"], list(RULE_NAMES))
     save_figure(out / "fig1_arenas.png", arenas_figure(layouts, float(cfg.rf.k_min)))
@@ -210,6 +223,8 @@ def run(cfg: DictConfig) -> dict[str, Any]:
             if not math.isnan(r[column])  # a DQN has no exact model: no key, not NaN
         },
     }
+    for name, fig in h2_figures.items():
+        save_figure(out / name, fig)
     summary.update(h2_summary)
     save_json(out / "summary.json", summary)
     save_text(out / "index.md", index_md(cfg, data, h2_rows, verdict_md))
