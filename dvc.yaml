@@ -171,7 +171,9 @@ stages:
     deps:
       - pipeline/stages/report.py
       - pipeline/report.py
+      - pipeline/h2_report.py
       - pipeline/skills/verdict.py
+      - pipeline/skills/figures.py
       - pipeline/skills/stats.py
       - pipeline/study.py
       - pipeline/plots.py

@@ -21,6 +21,9 @@ from pipeline.report import fmt, markdown_table, read_json
 from pipeline.skills.verdict import Thresholds, Unit, Verdict, decide
 from pipeline.study import retrain_dir, verify_dir
 
+#: pi_M of another seed inside the skill: judged like a rule, it shows what the criteria
+#: make of the learner's own noise.
+FLOOR = "floor"
 #: The per-arena figures of a verdict that ``summary.json`` keeps.
 ARENA_KEYS = (
     "a1", "a1_floor", "t5", "t5_floor", "d_success", "d_success_lo", "d_success_hi",
@@ -66,7 +69,6 @@ def judge(
     for arena in study.arenas:
         for seed in study.seeds:
             unit, m = read_unit(verify_dir(arena, agent, skill, seed, root), arena, seed, rule)
-            retrain = read_json(retrain_dir(arena, agent, skill, rule, seed, root) / "metrics.json")
             units.append(unit)
             rows.append(
                 {
@@ -82,11 +84,18 @@ def judge(
                     f"{m[f'skill/{rule}/mcnemar_only_composite']:.0f}",
                     "boundary / time-out": f"{m[f'skill/{rule}/boundary_exits']:.0f} / "
                     f"{m[f'skill/{rule}/timeouts']:.0f}",
-                    "M' return pi_M' / pi_M": f"{retrain['retrain/mean_return']:.2f} / "
-                    f"{retrain['retrain/pi_m_mean_return']:.2f}",
+                    "M' return pi_M' / pi_M": m_prime(root, arena, agent, skill, rule, seed),
                 }
             )
     return decide(units, th), rows
+
+
+def m_prime(root: Path, arena: str, agent: str, skill: str, rule: str, seed: int) -> str:
+    """``"<pi_M' return in M'> / <pi_M's>"`` of the retrain stage (``–`` for the floor)."""
+    if rule == FLOOR:
+        return "–"
+    m = read_json(retrain_dir(arena, agent, skill, rule, seed, root) / "metrics.json")
+    return f"{m['retrain/mean_return']:.2f} / {m['retrain/pi_m_mean_return']:.2f}"
 
 
 def summary_keys(prefix: str, v: Verdict) -> dict[str, Any]:

@@ -18,7 +18,14 @@ from omegaconf import DictConfig
 
 from pipeline.arena.layout import load_layout
 from pipeline.config import CONF_DIR, container, load_group
-from pipeline.h2_report import judge, loss_visits, reading, summary_keys, verdict_table
+from pipeline.h2_report import (
+    FLOOR,
+    judge,
+    loss_visits,
+    reading,
+    summary_keys,
+    verdict_table,
+)
 from pipeline.io import atomic_path, save_csv, save_figure, save_json, save_text
 from pipeline.mdp.rules import RULE_NAMES
 from pipeline.report import (
@@ -79,14 +86,14 @@ def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
     judged, readings, summary, figures = {}, [], {}, {}
     for agent in s.skill_agents:
         for skill in s.skills:
-            for rule in RULE_NAMES:
+            for rule in (*RULE_NAMES, FLOOR):
                 case = f"{agent}/{rule}" if len(s.skills) == 1 else f"{agent}/{skill}/{rule}"
                 v, rows = judge(s, root, agent, skill, rule, th)
                 judged[case] = v
                 summary.update(summary_keys(f"h2/{case}", v))
                 readings.append(reading(case, v, rows, th))
             name = f"h2_losses_{agent}_{skill}.png"
-            visits = loss_visits(s, root, agent, skill, [*RULE_NAMES, "floor"])
+            visits = loss_visits(s, root, agent, skill, [*RULE_NAMES, FLOOR])
             large = float(verify_cfg.h2.loss_large)
             title = f"{agent} / {skill}: skill visits of pi_M (seeds {list(s.seeds)})"
             figures[name] = loss_figure(layouts, float(cfg.rf.k_min), visits, large, title)
@@ -152,7 +159,8 @@ def index_md(
             f"Over seeds {list(s.seeds)}: every unit (arena x seed) compares pi_M' of each "
             "rule with pi_M against the simulator (one-step losses on pi_M's skill visits, "
             "rolled out exactly; the paired composite on the same starts) and with the "
-            "noise floor, pi_M of another seed used inside the skill. Criteria and "
+            "noise floor, pi_M of another seed used inside the skill (judged by the same "
+            "criteria as `floor`: what they make of the learner's own noise). Criteria and "
             "thresholds: `conf/verify.yaml` (`verdict`), docs/skills.md. The exact-model "
             "agreement checks that M' is built right; it says nothing of learned policies.",
             "",
