@@ -111,15 +111,9 @@ def decide(units: list[Unit], th: Thresholds) -> Verdict:
     }
     failed = [c for c in CRITERIA if not ok[c]]
     pooled = {
-        "a1_gap_iqm": iqm,
-        "a1_gap_iqm_lo": iqm_lo,
-        "a1_gap_iqm_hi": iqm_hi,
-        "d_success": succ[0],
-        "d_success_lo": succ[1],
-        "d_success_hi": succ[2],
-        "d_return": ret[0],
-        "d_return_lo": ret[1],
-        "d_return_hi": ret[2],
+        **with_ci("a1_gap_iqm", (iqm, iqm_lo, iqm_hi)),
+        **with_ci("d_success", succ),
+        **with_ci("d_return", ret),
         "worst_unit_d_success": worst,
         "exact_min": min(exact) if exact else float("nan"),
         "units": float(len(units)),
@@ -136,11 +130,12 @@ def arena_row(units: list[Unit], rng: np.random.Generator, replicates: int) -> d
         "a1_floor": float(np.mean([u.a1_floor for u in units])),
         "t5": float(np.mean([u.t5 for u in units])),
         "t5_floor": float(np.mean([u.t5_floor for u in units])),
-        "d_success": succ[0],
-        "d_success_lo": succ[1],
-        "d_success_hi": succ[2],
-        "d_return": ret[0],
-        "d_return_lo": ret[1],
-        "d_return_hi": ret[2],
+        **with_ci("d_success", succ),
+        **with_ci("d_return", ret),
         "seeds": float(len(units)),
     }
+
+
+def with_ci(name: str, stat: tuple[float, float, float]) -> dict[str, float]:
+    """``{name: point, name_lo: lo, name_hi: hi}`` of a ``(point, lo, hi)`` statistic."""
+    return {name: stat[0], f"{name}_lo": stat[1], f"{name}_hi": stat[2]}

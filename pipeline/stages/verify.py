@@ -20,8 +20,14 @@ Metrics (``skill/`` namespace; ``<rule>`` is ``paper`` or ``exit_value``):
   Q_M is from solving the model; ``skill/exact/stochastic_pairs`` (share of observed
   ``(s, a)`` with more than one successor), ``skill/exact/stochastic_transitions`` and
   ``skill/exact/mixed_exit_pairs`` (skill pairs that both stay and leave);
-* ``skill/baseline/agreement_*`` (with ``reference_train_dir``): pi_M vs the pi_M of another
-  training seed, the agreement that relearning M itself reaches.
+* ``skill/baseline/agreement_*`` (with ``reference_train_dir``, ``reference_seed``): pi_M vs
+  the pi_M of another training seed, the agreement that relearning M itself reaches;
+* against the simulator (:func:`~pipeline.skills.h2.unit_measures`, settings ``h2``), per
+  policy (each rule, and ``floor``: the reference pi_M inside the skill):
+  ``skill/<policy>/{a1,t5,mean_loss}`` (one-step losses on pi_M's skill visits) and the
+  paired composite ``skill/<policy>/{paired_success,paired_return,d_success,d_return,
+  mcnemar_*,boundary_exits,timeouts}``; ``skill/h2/*`` pi_M's own. Per start and per visit
+  in ``h2.npz``.
 
 :func:`verify_metrics` is the hook for experiment tracking: it returns the metrics dict.
 """
