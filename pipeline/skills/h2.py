@@ -20,10 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.arena.episodes import ArenaBatch
-from pipeline.arena.evaluate import Policy
-from pipeline.skills.experience import record_rollouts
+from pipeline.arena.evaluate import Evaluation, Policy
+from pipeline.skills.experience import Experience, record_rollouts
 from pipeline.skills.oracle import (
     FREE,
+    Probe,
     action_values,
     discounted_rollouts,
     loss_shares,
@@ -50,19 +51,23 @@ class H2Settings:
             raise ValueError("h2.loss_small must be in [0, h2.loss_large]")
 
 
-def sample_visits(
+def run_pi_m(
     batch: ArenaBatch,
     pi_m: Policy,
     in_skill: Callable[[np.ndarray], np.ndarray],
-    starts: np.ndarray,
+    rows: np.ndarray,
+    gamma: float,
     n: int,
     rng: np.random.Generator,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Up to ``n`` greedy skill visits of pi_M from ``starts``: poses, ticks, observations."""
-    exp, _ = record_rollouts(batch, None, pi_m, starts)
+) -> tuple[Experience, Evaluation]:
+    """pi_M from every probe row, once: up to ``n`` of its skill visits, and its outcomes.
+
+    The returns of the evaluation are discounted (:class:`~pipeline.skills.oracle.Probe`).
+    """
+    exp, alone = record_rollouts(Probe(batch, gamma), None, pi_m, rows)
     visits = exp.select(in_skill(exp.obs))
     pick = np.sort(rng.choice(len(visits), min(n, len(visits)), replace=False))
-    return visits.pose[pick], visits.t[pick], visits.obs[pick]
+    return visits.select(pick), alone
 
 
 def unit_measures(
@@ -79,11 +84,10 @@ def unit_measures(
 
     ``starts`` (n, 3) are the paired evaluation starts; ``rng`` picks the visits.
     """
-    poses, t0, obs = sample_visits(batch, pi_m, in_skill, starts, settings.visits, rng)
-    q = action_values(batch, pi_m, poses, t0, batch.robot.n_actions, gamma)
-    reference = pi_m(obs) if len(obs) else np.zeros(0, np.int64)
     rows = probe_rows(starts, np.zeros(len(starts)), np.full(len(starts), FREE))
-    alone = discounted_rollouts(batch, pi_m, rows, gamma)
+    visits, alone = run_pi_m(batch, pi_m, in_skill, rows, gamma, settings.visits, rng)
+    poses, t0, obs, reference = visits.pose, visits.t, visits.obs, visits.a
+    q = action_values(batch, pi_m, poses, t0, batch.robot.n_actions, gamma)
     metrics = {
         "skill/h2/visits": float(len(poses)),
         "skill/h2/starts": float(len(starts)),

@@ -41,6 +41,11 @@ class Probe:
         """(K, 3) current poses."""
         return self.batch.pose
 
+    @property
+    def t(self) -> np.ndarray:
+        """(K,) ticks of each copy's episode (``t0`` included)."""
+        return self.batch.t
+
     def reset(self, idx: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """Start copies ``idx`` at the rows' poses, ``t0`` ticks in; returns all K obs."""
         rows = np.asarray(rows, dtype=np.float64).reshape(-1, 5)
