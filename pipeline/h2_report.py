@@ -37,17 +37,32 @@ WHAT = {
 }
 
 
-def read_unit(verify: Path, arena: str, seed: int, rule: str) -> tuple[Unit, dict[str, float]]:
-    """One unit of ``rule`` from a verify stage's ``out_dir``, and its ``verify.json``."""
-    m = read_json(verify / "verify.json")
-    if "skill/floor/a1" not in m:
-        raise ValueError(
-            f"{verify}/verify.json has no floor (skill/floor/*): run verify with "
-            "reference_train_dir and reference_seed (dvc repro verify)"
-        )
-    _, h2 = load_npz(verify / "h2.npz")
+#: Per (arena, seed): the verify stage's ``verify.json`` metrics and ``h2.npz`` arrays.
+Verified = dict[tuple[str, int], tuple[dict[str, float], dict[str, np.ndarray]]]
+
+
+def read_verified(study: Any, root: Path, agent: str, skill: str) -> Verified:
+    """Every verify stage's outputs of one agent x skill over the study, each read once."""
+    out: Verified = {}
+    for arena in study.arenas:
+        for seed in study.seeds:
+            verify = verify_dir(arena, agent, skill, seed, root)
+            m = read_json(verify / "verify.json")
+            if "skill/floor/a1" not in m:
+                raise ValueError(
+                    f"{verify}/verify.json has no floor (skill/floor/*): run verify with "
+                    "reference_train_dir and reference_seed (dvc repro verify)"
+                )
+            out[arena, seed] = m, load_npz(verify / "h2.npz")[1]
+    return out
+
+
+def unit_of(
+    arena: str, seed: int, m: Mapping[str, float], h2: Mapping[str, np.ndarray], rule: str
+) -> Unit:
+    """The unit of ``rule`` from one verify stage's metrics ``m`` and arrays ``h2``."""
     exact = [m[k] for k in m if k.startswith("skill/exact/exit_value/agreement_")]
-    unit = Unit(
+    return Unit(
         arena,
         seed,
         a1=m[f"skill/{rule}/a1"],
@@ -58,35 +73,33 @@ def read_unit(verify: Path, arena: str, seed: int, rule: str) -> tuple[Unit, dic
         d_return=h2[f"return_{rule}"] - h2["return_pi_m"],
         exact=min(exact) if exact else None,
     )
-    return unit, m
 
 
 def judge(
-    study: Any, root: Path, agent: str, skill: str, rule: str, th: Thresholds
+    verified: Verified, root: Path, agent: str, skill: str, rule: str, th: Thresholds
 ) -> tuple[Verdict, list[dict[str, Any]]]:
     """The verdict of one agent x skill x rule and one row per unit (for the reading)."""
     units, rows = [], []
-    for arena in study.arenas:
-        for seed in study.seeds:
-            unit, m = read_unit(verify_dir(arena, agent, skill, seed, root), arena, seed, rule)
-            units.append(unit)
-            rows.append(
-                {
-                    "arena": arena,
-                    "seed": seed,
-                    "a1": unit.a1,
-                    "a1 floor": unit.a1_floor,
-                    "t5": unit.t5,
-                    "t5 floor": unit.t5_floor,
-                    "d success": float(unit.d_success.mean()),
-                    "McNemar p": m[f"skill/{rule}/mcnemar_p"],
-                    "lost / won": f"{m[f'skill/{rule}/mcnemar_only_pi_m']:.0f} / "
-                    f"{m[f'skill/{rule}/mcnemar_only_composite']:.0f}",
-                    "boundary / time-out": f"{m[f'skill/{rule}/boundary_exits']:.0f} / "
-                    f"{m[f'skill/{rule}/timeouts']:.0f}",
-                    "M' return pi_M' / pi_M": m_prime(root, arena, agent, skill, rule, seed),
-                }
-            )
+    for (arena, seed), (m, h2) in verified.items():
+        unit = unit_of(arena, seed, m, h2, rule)
+        units.append(unit)
+        rows.append(
+            {
+                "arena": arena,
+                "seed": seed,
+                "a1": unit.a1,
+                "a1 floor": unit.a1_floor,
+                "t5": unit.t5,
+                "t5 floor": unit.t5_floor,
+                "d success": float(unit.d_success.mean()),
+                "McNemar p": m[f"skill/{rule}/mcnemar_p"],
+                "lost / won": f"{m[f'skill/{rule}/mcnemar_only_pi_m']:.0f} / "
+                f"{m[f'skill/{rule}/mcnemar_only_composite']:.0f}",
+                "boundary / time-out": f"{m[f'skill/{rule}/boundary_exits']:.0f} / "
+                f"{m[f'skill/{rule}/timeouts']:.0f}",
+                "M' return pi_M' / pi_M": m_prime(root, arena, agent, skill, rule, seed),
+            }
+        )
     return decide(units, th), rows
 
 
@@ -157,14 +170,14 @@ def _replication(criterion: str, v: Verdict, rows: Sequence[dict[str, Any]], th:
 
 
 def loss_visits(
-    study: Any, root: Path, agent: str, skill: str, policies: Sequence[str]
+    verified: Verified, policies: Sequence[str]
 ) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
     """``{arena: {policy: (xy, loss)}}`` of pi_M's skill visits over the study's seeds."""
-    out: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
-    for arena in study.arenas:
-        arrays = [
-            load_npz(verify_dir(arena, agent, skill, s, root) / "h2.npz")[1] for s in study.seeds
-        ]
+    arenas: dict[str, list[Mapping[str, np.ndarray]]] = {}
+    for (arena, _), (_, h2) in verified.items():
+        arenas.setdefault(arena, []).append(h2)
+    out = {}
+    for arena, arrays in arenas.items():
         xy = np.concatenate([a["visit_pose"][:, :2] for a in arrays])
         out[arena] = {p: (xy, np.concatenate([a[f"loss_{p}"] for a in arrays])) for p in policies}
     return out

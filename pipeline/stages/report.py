@@ -22,6 +22,7 @@ from pipeline.h2_report import (
     FLOOR,
     judge,
     loss_visits,
+    read_verified,
     reading,
     summary_keys,
     verdict_table,
@@ -86,14 +87,15 @@ def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
     judged, readings, summary, figures = {}, [], {}, {}
     for agent in s.skill_agents:
         for skill in s.skills:
+            verified = read_verified(s, root, agent, skill)
             for rule in (*RULE_NAMES, FLOOR):
                 case = f"{agent}/{rule}" if len(s.skills) == 1 else f"{agent}/{skill}/{rule}"
-                v, rows = judge(s, root, agent, skill, rule, th)
+                v, rows = judge(verified, root, agent, skill, rule, th)
                 judged[case] = v
                 summary.update(summary_keys(f"h2/{case}", v))
                 readings.append(reading(case, v, rows, th))
             name = f"h2_losses_{agent}_{skill}.png"
-            visits = loss_visits(s, root, agent, skill, [*RULE_NAMES, FLOOR])
+            visits = loss_visits(verified, [*RULE_NAMES, FLOOR])
             large = float(verify_cfg.h2.loss_large)
             title = f"{agent} / {skill}: skill visits of pi_M (seeds {list(s.seeds)})"
             figures[name] = loss_figure(layouts, float(cfg.rf.k_min), visits, large, title)
