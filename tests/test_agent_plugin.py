@@ -108,7 +108,7 @@ class RandomAgent:
         meta = json.loads(path.read_text())["meta"]
         return RandomQ(meta["seed"], len(meta["robot"]["actions"])), meta
 
-    def freeze(self, q, skill, exits, out_dir, meta):
+    def freeze(self, q, rf, exits, out_dir, meta):
         return {}
 
     def thaw(self, path, arrays, meta, skill):

@@ -122,9 +122,12 @@ class Agent(Protocol):
         """A model file and its meta (``FileNotFoundError`` naming ``stage`` to run)."""
 
     def freeze(
-        self, q: QFunction, skill: Skill, exits: Experience, out_dir: Path, meta: dict[str, Any]
+        self, q: QFunction, rf: ExitRF, exits: Experience, out_dir: Path, meta: dict[str, Any]
     ) -> dict[str, np.ndarray]:
-        """Keep R' of pi_M for the retrain stage: arrays for ``skill_rf.npz`` (+ own files)."""
+        """Keep R' (``rf = q.exits(skill)``) for the retrain stage.
+
+        Returns the arrays for ``skill_rf.npz``; may write files of its own into ``out_dir``.
+        """
 
     def thaw(
         self, path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], skill: Skill

@@ -111,7 +111,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         out / "skill_rf.npz",
         meta,
         starts=exp.pose[in_skill],
-        **p.agent.freeze(pi_m, p.skill, exits, out, meta),
+        **p.agent.freeze(pi_m, rf, exits, out, meta),
         **exits.arrays("exit_"),
         **{f"exit_reward_{rule}": value for rule, value in paid.items()},
     )

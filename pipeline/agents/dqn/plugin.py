@@ -124,7 +124,7 @@ class DQNAgent:
         return NetQ(net, meta), meta
 
     def freeze(
-        self, q: NetQ, skill: Skill, exits: Experience, out_dir: Path, meta: dict[str, Any]
+        self, q: NetQ, rf: NetSkillRF, exits: Experience, out_dir: Path, meta: dict[str, Any]
     ) -> dict[str, np.ndarray]:
         """R' is pi_M's network: ``out_dir/q_net.pt`` under the extract stage's meta."""
         save_q_net(out_dir / Q_NET, q.net, {**meta, **{k: q.meta[k] for k in NET_KEYS}})

@@ -22,7 +22,7 @@ from pipeline.io import load_npz, save_npz
 from pipeline.mdp.rules import EXIT_VALUE
 from pipeline.skills.experience import Experience
 from pipeline.skills.predicate import Skill, skill_states
-from pipeline.skills.rf import SkillRF
+from pipeline.skills.rf import SkillRF, TabularExits
 
 log = logging.getLogger(__name__)
 
@@ -89,17 +89,22 @@ class TabularAgent:
         return TabularQ(q, disc, float(meta["agent"]["gamma"])), meta
 
     def freeze(
-        self, q: TabularQ, skill: Skill, exits: Experience, out_dir: Path, meta: dict[str, Any]
+        self,
+        q: TabularQ,
+        rf: TabularExits,
+        exits: Experience,
+        out_dir: Path,
+        meta: dict[str, Any],
     ) -> dict[str, np.ndarray]:
         """R' as arrays, with the per-``(s, a)`` exit_value mean over the observed exits."""
-        rf = q.exits(skill).rf
-        mean, count = rf.exit_table(
+        table = rf.rf
+        mean, count = table.exit_table(
             EXIT_VALUE, exits.s, exits.a, exits.r, exits.s_next, exits.terminated
         )
         return {
-            "skill": rf.skill,
-            "q_exit": rf.q_exit,
-            "v": rf.v,
+            "skill": table.skill,
+            "q_exit": table.q_exit,
+            "v": table.v,
             "exit_value": mean,
             "exit_count": count,
         }
