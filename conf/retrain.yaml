@@ -1,8 +1,10 @@
 # Learn pi_M' from scratch on the skill MDP M' (SkillEnv), one exit rule per run:
 #   python -m pipeline.stages.retrain arena=obstacles skill=near_obstacle rule=exit_value seed=0
-# Same algorithm and settings as train (conf/agent), except policy selection: M' has no
-# success criterion, so the final Q-table or network is kept (agent.select_episodes: 0),
-# and for agents with a conf/retrain_agent/<agent>.yaml (dqn) the budget on M'.
+# Same algorithm and settings as train (conf/agent), and the same policy-selection rule:
+# the best greedy snapshot on fixed validation starts (from the training seed), scored by
+# its own MDP's objective. M' has no success criterion, so there the score is the mean
+# discounted return in M' (agent.select_by: return); pi_M is scored by its success in M.
+# Agents with a conf/retrain_agent/<agent>.yaml (dqn) get their budget on M' there.
 defaults:
   - arena: obstacles
   - agent: qlearning
@@ -20,7 +22,7 @@ extract_dir: artifacts/extract/${arena.name}-${agent.name}-${skill.name}-seed${s
 out_dir: artifacts/retrain/${arena.name}-${agent.name}-${skill.name}-${rule}-seed${seed}
 
 agent:
-  select_episodes: 0
+  select_by: return          # policy selection on M': mean discounted return in M'
 
 eval:
   episodes: 200              # greedy episodes of M' from skill starts (mean return of pi_M', pi_M)

@@ -33,6 +33,7 @@ class RandomConfig:
     total_steps: int = 64
     gamma: float = 0.98
     select_episodes: int = 0
+    select_by: str = "success"  # retrain sets it to "return"
 
 
 class RandomQ:

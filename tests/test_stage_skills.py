@@ -99,6 +99,7 @@ def test_retrain_learns_on_m_prime_for_both_rules(retrained):
         meta, arrays = load_npz(out / "q_skill.npz")
         assert meta["rule"] == rule and arrays["q"].shape == (20480, 3)
         assert metrics[rule]["retrain/steps"] == 4000
+        assert 0 < metrics[rule]["retrain/selected_step"] <= 4000  # best return in M'
         assert (out / "learning_curve.csv").is_file() and (out / "metrics.json").is_file()
         # M' episodes are short: they end on leaving the skill
         assert metrics[rule]["retrain/mean_steps"] < 500

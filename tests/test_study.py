@@ -100,6 +100,7 @@ def test_the_smoke_experiment_shrinks_every_stage_and_keeps_its_own_settings(nam
     assert (full.tracking.experiment, smoke.tracking.experiment) == ("urf-study", "urf-smoke")
     if "arena" in full:  # the stages that learn or evaluate in an arena
         assert smoke.agent.total_steps < full.agent.total_steps
-        assert smoke.agent.select_episodes == full.agent.select_episodes  # retrain keeps its 0
+        assert smoke.agent.select_episodes == full.agent.select_episodes
+        assert smoke.agent.select_by == full.agent.select_by  # retrain scores by return in M'
     if "eval" in full:
         assert smoke.eval.episodes < full.eval.episodes

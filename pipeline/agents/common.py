@@ -2,11 +2,16 @@
 
 import logging
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from pipeline.arena.evaluate import Policy, evaluate
+from pipeline.skills.oracle import FREE, discounted_rollouts, probe_rows
+
+#: How a greedy policy is scored on validation starts: ``score(batch, policy, starts)``.
+Score = Callable[[Any, Policy, np.ndarray], float]
 
 log = logging.getLogger(__name__)
 
@@ -16,19 +21,43 @@ def linear_schedule(start: float, end: float, fraction: float) -> float:
     return start + (end - start) * min(max(fraction, 0.0), 1.0)
 
 
+def success_rate(batch: Any, policy: Policy, starts: np.ndarray) -> float:
+    """Share of the starts from which ``policy`` reaches the light (the task of M)."""
+    return float(evaluate(batch, policy, starts, record=0).success.mean())
+
+
+def discounted_return(gamma: float) -> Score:
+    """The mean discounted return of a policy from the starts: the objective of M'.
+
+    M' has no success criterion of its own.
+    """
+
+    def score(batch: Any, policy: Policy, starts: np.ndarray) -> float:
+        rows = probe_rows(starts, np.zeros(len(starts)), np.full(len(starts), FREE))
+        return float(discounted_rollouts(batch, policy, rows, gamma).returns.mean())
+
+    return score
+
+
+def validation_score(cfg: Any) -> Score:
+    """The score ``agent.select_by`` names: ``success`` (on M) or ``return`` (on M')."""
+    return success_rate if cfg.select_by == "success" else discounted_return(cfg.gamma)
+
+
 class SnapshotSelector:
     """Keeps the snapshot whose greedy policy scores best on fixed validation starts.
 
     Q-learning's greedy policy can swing between evaluations even late in a run (see
     ``docs/design.md``); this is the policy-selection rule of the learners, the same in
     every arena. Ties go to the later snapshot. The validation starts are drawn once from
-    the training seed, never from the evaluation seed. Subclasses say what a snapshot is
-    (:meth:`policy`, :meth:`snapshot`).
+    the training seed, never from the evaluation seed. ``score`` is what "best" means
+    (:func:`validation_score`): each policy is scored on its own MDP by that MDP's
+    objective. Subclasses say what a snapshot is (:meth:`policy`, :meth:`snapshot`).
     """
 
-    def __init__(self, batch: Any, starts: np.ndarray):
-        self.batch, self.starts = batch, starts
-        self.best_score, self.best_q, self.best_step = -1.0, None, 0
+    def __init__(self, batch: Any, starts: np.ndarray, score: Score = success_rate):
+        self.batch, self.starts, self.score = batch, starts, score
+        self.best_score, self.best_q, self.best_step = -np.inf, None, 0
         self.scores: list[tuple[int, float]] = []
 
     def policy(self, q: Any) -> Policy:
@@ -41,7 +70,7 @@ class SnapshotSelector:
 
     def offer(self, q: Any, step: int) -> float:
         """Score the greedy policy of ``q``; keep a snapshot if it is the best so far."""
-        score = float(evaluate(self.batch, self.policy(q), self.starts, record=0).success.mean())
+        score = self.score(self.batch, self.policy(q), self.starts)
         self.scores.append((step, score))
         if score >= self.best_score:
             self.best_score, self.best_q, self.best_step = score, self.snapshot(q), step

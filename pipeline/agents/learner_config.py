@@ -29,12 +29,15 @@ class LearnerConfig:
     progress_every_s: float = MISSING  # a progress line at most this often
     select_every_steps: int = MISSING  # policy selection: every this many steps ...
     select_episodes: int = MISSING  # ... greedy runs from this many validation starts
+    select_by: str = "success"  # ... scored by: success (on M) or discounted return (on M')
 
     def __post_init__(self) -> None:
         require(self.total_steps >= 1, "total_steps", "must be >= 1", self.total_steps)
         require(0 <= self.gamma < 1, "gamma", "must be in [0, 1)", self.gamma)
         for key in ("log_every_steps", "select_every_steps", "select_episodes"):
             require(getattr(self, key) >= 0, key, "must be >= 0", getattr(self, key))
+        choices = ("success", "return")
+        require(self.select_by in choices, "select_by", f"must be one of {choices}", self.select_by)
 
     @classmethod
     def from_dict(cls, agent: Mapping[str, Any]) -> Any:

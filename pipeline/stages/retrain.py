@@ -72,6 +72,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         batch.close()
     metrics = {
         "retrain/steps": float(result.steps),
+        "retrain/selected_step": float(result.selected_step),
         "retrain/wall_s": result.wall_s,
         "retrain/start_poses": float(len(env.starts)),
         "retrain/mean_return": float(learned.returns.mean()),

@@ -33,7 +33,7 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
-from pipeline.agents.common import Curve, SnapshotSelector, linear_schedule
+from pipeline.agents.common import Curve, Score, SnapshotSelector, linear_schedule, validation_score
 from pipeline.agents.dqn.checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.parts import (
@@ -80,8 +80,10 @@ class DQNResult:
 class NetSelector(SnapshotSelector):
     """Policy selection over network snapshots (state dicts)."""
 
-    def __init__(self, batch: ArenaBatch | None, net: torch.nn.Module, starts: np.ndarray):
-        super().__init__(batch, starts)
+    def __init__(
+        self, batch: ArenaBatch | None, net: torch.nn.Module, starts: np.ndarray, score: Score
+    ):
+        super().__init__(batch, starts, score)
         self.net, self.transform = net, ObsTransform.for_batch(batch) if batch else None
 
     def policy(self, q: Any) -> Policy:
@@ -222,8 +224,9 @@ def learn(
         final.load_state_dict(selector.best_q)
         result.net, result.selected_step = final, selector.best_step
         log.info(
-            "selected the greedy policy of step %d (validation success %.3f)",
+            "selected the greedy policy of step %d (validation %s %.3f)",
             selector.best_step,
+            cfg.select_by,
             selector.best_score,
         )
     return result
@@ -266,7 +269,8 @@ def train_dqn(
     n_obs, n_actions = 2 + batch.robot.n_sensors, batch.robot.n_actions
     learner = make_learner(n_obs, n_actions, cfg)
     rng = np.random.default_rng(seed)
-    selector = NetSelector(batch, learner.net, batch.sample_starts(rng, cfg.select_episodes))
+    starts = batch.sample_starts(rng, cfg.select_episodes)
+    selector = NetSelector(batch, learner.net, starts, validation_score(cfg))
     curve = Curve(cfg, cfg.total_steps)  # type: ignore[arg-type]
     state = LoopState()
     if resume:

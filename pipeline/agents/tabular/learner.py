@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.agents.common import Curve, SnapshotSelector
+from pipeline.agents.common import Curve, Score, SnapshotSelector, validation_score
 from pipeline.agents.tabular.config import QLearningConfig
 from pipeline.agents.tabular.qlearning import epsilon_greedy, greedy, linear_schedule, q_update
 from pipeline.arena.discretise import Discretiser
@@ -35,8 +35,10 @@ class TrainResult:
 class Selector(SnapshotSelector):
     """Policy selection over Q-table snapshots (see :class:`SnapshotSelector`)."""
 
-    def __init__(self, batch: ArenaBatch | None, disc: Discretiser, starts: np.ndarray):
-        super().__init__(batch, starts)
+    def __init__(
+        self, batch: ArenaBatch | None, disc: Discretiser, starts: np.ndarray, score: Score
+    ):
+        super().__init__(batch, starts, score)
         self.disc = disc
 
     def policy(self, q: Any) -> Policy:
@@ -181,8 +183,9 @@ def learn(
         result.q, result.selected_step = selector.best_q, selector.best_step
         result.selection = selector.scores
         log.info(
-            "selected the greedy policy of step %d (validation success %.3f)",
+            "selected the greedy policy of step %d (validation %s %.3f)",
             selector.best_step,
+            cfg.select_by,
             selector.best_score,
         )
     else:
@@ -198,7 +201,8 @@ def train_qlearning(
     The validation starts for policy selection are drawn first from ``rng``, then the
     training starts.
     """
-    selector = Selector(batch, disc, batch.sample_starts(rng, cfg.select_episodes))
+    starts = batch.sample_starts(rng, cfg.select_episodes)
+    selector = Selector(batch, disc, starts, validation_score(cfg))
     pool = LocalPool(Collector(batch, disc, rng))
     return learn(pool, disc, batch.robot.n_actions, cfg, selector)
 

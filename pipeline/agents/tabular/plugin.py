@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.agents.base import Trained, TrainJob
+from pipeline.agents.common import validation_score
 from pipeline.agents.tabular.config import QLearningConfig
 from pipeline.agents.tabular.learner import Selector, TrainResult, learn, train_qlearning
 from pipeline.agents.tabular.policy import TabularQ
@@ -133,7 +134,8 @@ def _learn(job: TrainJob, disc: Discretiser, rng: np.random.Generator) -> TrainR
 
     batch, specs = job.env, job.specs
     with ray_session(job.parallel):
-        selector = Selector(batch, disc, batch.sample_starts(rng, job.config.select_episodes))
+        starts = batch.sample_starts(rng, job.config.select_episodes)
+        selector = Selector(batch, disc, starts, validation_score(job.config))
         pool = RayPool(specs["arena"], specs["robot"], specs["rf"], disc, job.seed, job.parallel)
         try:
             log.info("%d Ray arena workers x %d copies", len(pool.actors), batch.copies)
