@@ -181,3 +181,43 @@ def loss_visits(
         xy = np.concatenate([a["visit_pose"][:, :2] for a in arrays])
         out[arena] = {p: (xy, np.concatenate([a[f"loss_{p}"] for a in arrays])) for p in policies}
     return out
+
+
+def exit_points(
+    verified: Verified, rules: Sequence[str], large: float
+) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]]:
+    """``{arena: {rule: (visit_xy, exit_xy, paid - worth)}}`` over the study's seeds.
+
+    The visits are pi_M's skill visits where pi_M''s one-step loss exceeds ``large``; the
+    exits those pi_M' reaches from them (:func:`~pipeline.skills.h2.exit_errors`).
+    """
+    arenas: dict[str, list[Mapping[str, np.ndarray]]] = {}
+    for (arena, _), (_, h2) in verified.items():
+        arenas.setdefault(arena, []).append(h2)
+    out: dict[str, dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
+    for arena, arrays in arenas.items():
+        out[arena] = {}
+        for rule in rules:
+            visits = [a["visit_pose"][a[f"loss_{rule}"] > large, :2] for a in arrays]
+            exits = [a[f"exit_pose_{rule}"][:, :2] for a in arrays]
+            error = [a[f"exit_paid_{rule}"] - a[f"exit_worth_{rule}"] for a in arrays]
+            out[arena][rule] = (
+                np.concatenate(visits),
+                np.concatenate(exits),
+                np.concatenate(error),
+            )
+    return out
+
+
+def exit_reading(case: str, points: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]]) -> str:
+    """One line per rule: how far R' is off at the exits pi_M' steers to from large losses."""
+    parts = []
+    for arena, (_, _, error) in points.items():
+        if len(error):
+            parts.append(
+                f"{arena}: {len(error)} exits, R' - value median {fmt(float(np.median(error)))}, "
+                f"overpaid (> 1) {np.mean(error > 1):.0%}"
+            )
+        else:
+            parts.append(f"{arena}: no exits")
+    return f"**{case}**, R' where pi_M' loses most: " + "; ".join(parts) + "."

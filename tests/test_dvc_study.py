@@ -87,6 +87,10 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
                 lo, hi = (summary[f"h2/{agent}/{rule}/{arena}/d_success_{b}"] for b in ("lo", "hi"))
                 assert lo <= summary[f"h2/{agent}/{rule}/{arena}/d_success"] <= hi
     assert "The verdict: does pi_M' match pi_M" in index
+    for agent in AGENTS:  # where the one-step losses are, and R' at the exits they lead to
+        for figure in (f"h2_losses_{agent}_near_obstacle", f"h2_exits_{agent}_near_obstacle"):
+            assert f"({figure}.png)" in index and (clone / f"reports/{figure}.png").is_file()
+        assert f"**{agent}/exit_value**, R' where pi_M' loses most: obstacles:" in index
     transfer = json.loads((clone / "artifacts/transfer/transfer.json").read_text())
     assert set(transfer) == set(AGENTS)
     assert set(transfer["dqn"]) == set(ARENAS)

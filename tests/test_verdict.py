@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from pipeline.arena.episodes import make_arena_batch
-from pipeline.skills.h2 import H2Settings, unit_measures
+from pipeline.mdp.rules import EXIT_VALUE
+from pipeline.skills.h2 import H2Settings, exit_errors, unit_measures
 from pipeline.skills.verdict import Thresholds, Unit, decide
 
 TH = Thresholds(
@@ -109,3 +110,51 @@ def test_unit_measures_of_pi_m_itself_and_of_always_turning_in_a_real_arena():
     assert lost == metrics["skill/left/timeouts"] + metrics["skill/left/boundary_exits"] > 16
     assert metrics["skill/left/mcnemar_p"] < 0.001
     assert np.array_equal(arrays["success_same"], arrays["success_pi_m"])
+
+
+class ZeroValues:
+    """An R' that knows nothing: every Q-value and value of M is 0; the skill is given."""
+
+    n_actions, gamma = 3, 0.98
+
+    def __init__(self, in_skill):
+        self.in_skill = in_skill
+
+    def q_sa(self, obs, a):
+        return np.zeros(len(obs))
+
+    def value(self, obs):
+        return np.zeros(len(obs))
+
+
+LIGHT = np.array([2.0, 3.5])  # conf/arena/open.yaml
+
+
+def exits_from_visits(skill):
+    batch = make_arena_batch("open", copies=16)
+    try:
+        starts = batch.sample_starts(np.random.default_rng(4), 24)
+        poses, t0 = starts, np.zeros(len(starts), dtype=np.int64)
+        keep = skill(batch.reset(np.arange(16), starts[:16])[:16])
+        poses, t0 = poses[:16][keep], t0[:16][keep]
+        return len(poses), exit_errors(
+            batch, ZeroValues(skill), EXIT_VALUE, towards_light, towards_light, poses, t0, 0.98
+        )
+    finally:
+        batch.close()
+
+
+def test_at_the_light_exit_value_pays_exactly_what_the_exit_is_worth():
+    """The whole arena as the skill: every exit is the light, where V_M = 0 is the truth."""
+    n, out = exits_from_visits(lambda obs: np.ones(len(obs), dtype=bool))
+    assert n == 16 and len(out["exit_paid"]) == 16
+    assert np.all(out["exit_paid"] == 100.0) and np.array_equal(out["exit_paid"], out["exit_worth"])
+
+
+def test_an_r_prime_that_knows_nothing_underpays_every_exit_on_the_way_to_the_light():
+    far = lambda obs: np.asarray(obs)[:, 0] > 1.5  # noqa: E731 (light distance, m)
+    n, out = exits_from_visits(far)
+    assert n > 0 and len(out["exit_pose"]) == n
+    light_distance = np.hypot(*(out["exit_pose"][:, :2] - LIGHT).T)
+    assert np.all(light_distance > 1.5 - 0.1)  # the last pose inside the skill
+    assert np.all(out["exit_paid"] == 0.0) and np.all(out["exit_worth"] > 50.0)

@@ -79,12 +79,16 @@ class SkillEnv:
         return self.exits.in_skill(obs)
 
     def _in_skill_poses(self, poses: np.ndarray) -> np.ndarray:
+        return poses[self.skill_mask(poses)]
+
+    def skill_mask(self, poses: np.ndarray) -> np.ndarray:
+        """Bool (n,): whether each pose (n, 3) observes a skill state (M' may start there)."""
         keep = np.zeros(len(poses), dtype=bool)
         for lo in range(0, len(poses), self.copies):
             idx = np.arange(min(self.copies, len(poses) - lo))
             obs = self.batch.reset(idx, poses[lo : lo + len(idx)])[idx]
             keep[lo : lo + len(idx)] = self.in_skill(obs)
-        return poses[keep]
+        return keep
 
     def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` start poses drawn uniformly (with replacement) from the skill pool."""

@@ -100,3 +100,42 @@ def loss_figure(
         bar.set_label("one-step loss Q(pose, pi_M) - Q(pose, pi)")
     fig.suptitle(title, fontsize=10)
     return fig
+
+
+def exit_figure(
+    layouts: Mapping[str, Layout],
+    k_min: float,
+    points: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]]],
+    title: str,
+    clip: float = 20.0,
+) -> plt.Figure:
+    """Where pi_M' steers from its large-loss visits, and whether R' overpays there.
+
+    ``points[arena][rule]`` is ``(visit_xy, exit_xy, error)``: the visits whose one-step
+    loss exceeds ``loss_large`` (black crosses), the exits pi_M' reaches from them in M'
+    (dots), and R' paid there minus the exit's value to pi_M (red: overpaid, blue:
+    underpaid, clipped at ``clip``).
+    """
+    arenas, rules = list(points), list(next(iter(points.values())))
+    fig, axes = plt.subplots(
+        len(rules), len(arenas), figsize=(3.6 * len(arenas) + 0.8, 3.4 * len(rules)),
+        squeeze=False,
+    )  # fmt: skip
+    dots = None
+    for j, arena in enumerate(arenas):
+        for i, rule in enumerate(rules):
+            ax = axes[i, j]
+            visit_xy, exit_xy, error = points[arena][rule]
+            draw_layout(ax, layouts[arena], k_min)
+            ax.scatter(visit_xy[:, 0], visit_xy[:, 1], marker="x", s=10, c="black", lw=0.6)
+            dots = ax.scatter(
+                exit_xy[:, 0], exit_xy[:, 1], c=np.clip(error, -clip, clip), cmap="coolwarm",
+                vmin=-clip, vmax=clip, s=14, edgecolors="0.3", linewidths=0.3, zorder=3,
+            )  # fmt: skip
+            over = f", {np.mean(error > 1):.0%} overpaid" if len(error) else ""
+            ax.set_title(f"{arena}, {RULE_TITLES.get(rule, rule)}{over}", fontsize=8)
+    if dots is not None:
+        bar = fig.colorbar(dots, ax=axes.ravel().tolist(), shrink=0.8, pad=0.02)
+        bar.set_label("R' paid - Q^{pi_M}(exit) by rollout")
+    fig.suptitle(title, fontsize=10)
+    return fig

@@ -8,7 +8,9 @@ the skill as pi_M' is), on the same starts:
   ``t5`` (share costing more than ``loss_large``), the mean loss;
 * **paired composite**: pi_M alone and the composite (the policy inside the skill, pi_M
   outside) from every start: success, discounted return, the McNemar test of the paired
-  successes, and the failures split into boundary exits and time-outs.
+  successes, and the failures split into boundary exits and time-outs;
+* **R' at the exits** (:func:`exit_errors`): from the visits where pi_M' loses most, where
+  pi_M' leaves the skill, what R' pays there and what that exit is worth to pi_M.
 
 :func:`unit_measures` returns the metrics (``skill/<policy>/...``) and the per-start and
 per-visit arrays that the verdict pools over seeds.
@@ -20,8 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.arena.episodes import ArenaBatch
-from pipeline.arena.evaluate import Evaluation, Policy
-from pipeline.skills.experience import Experience, record_rollouts
+from pipeline.arena.evaluate import Evaluation, Policy, evaluate
+from pipeline.mdp.rules import ExitRule
+from pipeline.skills.env import SkillEnv
+from pipeline.skills.experience import Experience, RecordingBatch, record_rollouts
 from pipeline.skills.oracle import (
     FREE,
     Probe,
@@ -31,6 +35,7 @@ from pipeline.skills.oracle import (
     one_step_loss,
     probe_rows,
 )
+from pipeline.skills.rf import ExitRF
 from pipeline.skills.stats import discordant, mcnemar_exact
 from pipeline.skills.verification import composite_policy
 
@@ -133,3 +138,50 @@ def unit_measures(
             }
         )
     return metrics, arrays
+
+
+def exit_errors(
+    batch: ArenaBatch,
+    exits: ExitRF,
+    rule: ExitRule,
+    pi_m: Policy,
+    policy: Policy,
+    poses: np.ndarray,
+    t0: np.ndarray,
+    gamma: float,
+) -> dict[str, np.ndarray]:
+    """Where ``policy`` leaves the skill from each visit, what R' pays, what the exit is worth.
+
+    From each visit (pose, ``t0`` ticks into its episode) ``policy`` runs in M' (``rule``)
+    until it leaves the skill; the R' it is paid there is set against
+    ``Q^{pi_M}(exit pose, exit action)`` by rollout, the value R' stands for. Positive
+    ``paid - value`` is an exit R' overpays. Visits that time out inside the skill (or whose
+    pose no longer observes a skill state) have no exit. Returns ``exit_pose`` (m, 3),
+    ``exit_paid`` and ``exit_worth`` (m,).
+    """
+    none = {"exit_pose": np.zeros((0, 3)), "exit_paid": np.zeros(0), "exit_worth": np.zeros(0)}
+    if not len(poses):
+        return none
+    try:
+        env = SkillEnv(batch, exits, rule, poses)
+    except ValueError:  # no pose observes a skill state any more
+        return none
+    keep = env.skill_mask(poses)
+    recorder = RecordingBatch(Probe(env, 1.0))  # gamma 1: the R' paid, undiscounted
+    evaluate(recorder, policy, probe_rows(poses[keep], t0[keep], np.full(keep.sum(), FREE)), 0)
+    left = recorder.experience()
+    left = left.select(left.terminated)
+    rows = probe_rows(left.pose, left.t, left.a)
+    worth = discounted_rollouts(batch, pi_m, rows, gamma).returns
+    return {"exit_pose": left.pose, "exit_paid": left.r, "exit_worth": worth}
+
+
+def exit_metrics(name: str, found: Mapping[str, np.ndarray]) -> dict[str, float]:
+    """``skill/<name>/large_loss_exits`` and the median and share > 1 of R' paid - worth."""
+    error = found["exit_paid"] - found["exit_worth"]
+    nan = float("nan")
+    return {
+        f"skill/{name}/large_loss_exits": float(len(error)),
+        f"skill/{name}/exit_error_median": float(np.median(error)) if len(error) else nan,
+        f"skill/{name}/exit_overpaid": float(np.mean(error > 1.0)) if len(error) else nan,
+    }

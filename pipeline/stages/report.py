@@ -20,6 +20,8 @@ from pipeline.arena.layout import load_layout
 from pipeline.config import CONF_DIR, container, load_group
 from pipeline.h2_report import (
     FLOOR,
+    exit_points,
+    exit_reading,
     judge,
     loss_visits,
     read_verified,
@@ -41,7 +43,7 @@ from pipeline.report import (
     read_json,
     transfer_table,
 )
-from pipeline.skills.figures import loss_figure
+from pipeline.skills.figures import exit_figure, loss_figure
 from pipeline.skills.verdict import Thresholds
 from pipeline.stages import run_or_exit, tracked_stage
 from pipeline.study import extract_dir, train_dir, transfer_dir, verify_dir
@@ -100,6 +102,14 @@ def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
             title = f"{agent} / {skill}: skill visits of pi_M (seeds {list(s.seeds)})"
             figures[name] = loss_figure(layouts, float(cfg.rf.k_min), visits, large, title)
             readings.append(f"![large one-step losses, {agent} / {skill}]({name})")
+            points = exit_points(verified, RULE_NAMES, large)
+            for rule in RULE_NAMES:
+                case = f"{agent}/{rule}" if len(s.skills) == 1 else f"{agent}/{skill}/{rule}"
+                readings.append(exit_reading(case, {a: p[rule] for a, p in points.items()}))
+            name = f"h2_exits_{agent}_{skill}.png"
+            title = f"{agent} / {skill}: where pi_M' leaves the skill from its large losses"
+            figures[name] = exit_figure(layouts, float(cfg.rf.k_min), points, title)
+            readings.append(f"![R' at the exits of large losses, {agent} / {skill}]({name})")
     text = "\n\n".join([verdict_table(judged), *readings])
     return summary, text, figures
 

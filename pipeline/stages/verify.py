@@ -27,7 +27,12 @@ Metrics (``skill/`` namespace; ``<rule>`` is ``paper`` or ``exit_value``):
   ``skill/<policy>/{a1,t5,mean_loss}`` (one-step losses on pi_M's skill visits) and the
   paired composite ``skill/<policy>/{paired_success,paired_return,d_success,d_return,
   mcnemar_*,boundary_exits,timeouts}``; ``skill/h2/*`` pi_M's own. Per start and per visit
-  in ``h2.npz``.
+  in ``h2.npz``;
+* R' where pi_M' loses most (:func:`~pipeline.skills.h2.exit_errors`): from each visit
+  with a one-step loss above ``h2.loss_large``, pi_M' runs in M' to its exit;
+  ``skill/<rule>/{large_loss_exits,exit_error_median,exit_overpaid}`` (R' paid there minus
+  the exit's value to pi_M by rollout: median, share above 1); the exits in ``h2.npz``
+  (``exit_pose_<rule>``, ``exit_paid_<rule>``, ``exit_worth_<rule>``).
 
 :func:`verify_metrics` is the hook for experiment tracking: it returns the metrics dict.
 """
@@ -48,7 +53,7 @@ from pipeline.config import container
 from pipeline.io import atomic_path, save_json, save_npz
 from pipeline.mdp.rules import RULE_NAMES, exit_rule
 from pipeline.skills.experience import Experience, record_rollouts
-from pipeline.skills.h2 import H2Settings, unit_measures
+from pipeline.skills.h2 import H2Settings, exit_errors, exit_metrics, unit_measures
 from pipeline.skills.verification import composite_policy
 from pipeline.stages import run_or_exit, tracked_stage
 from pipeline.stages.skill_inputs import (
@@ -102,7 +107,8 @@ def verify_metrics(cfg: DictConfig) -> tuple[dict[str, float], dict[str, np.ndar
     p = parts(cfg)
     settings = H2Settings(**container(cfg.h2))
     pi_m, exp, pi_skill, ref = load_inputs(p, cfg)
-    in_skill = pi_m.exits(p.skill).in_skill
+    exits = pi_m.exits(p.skill)
+    in_skill = exits.in_skill
     batch = arena_batch(cfg)
     try:
         rng = np.random.default_rng(cfg.eval.seed)
@@ -125,6 +131,14 @@ def verify_metrics(cfg: DictConfig) -> tuple[dict[str, float], dict[str, np.ndar
             p.config.gamma,
             rng,
         )
+        for rule, pi in pi_skill.items():
+            large = arrays[f"loss_{rule}"] > settings.loss_large
+            found = exit_errors(
+                batch, exits, exit_rule(rule), pi_m.act, pi.act,
+                arrays["visit_pose"][large], arrays["visit_t"][large], p.config.gamma,
+            )  # fmt: skip
+            arrays.update({f"{key}_{rule}": v for key, v in found.items()})
+            h2.update(exit_metrics(rule, found))
     finally:
         batch.close()
     uniform, visits = (e.select(in_skill(e.obs)) for e in (exp, greedy_exp))
