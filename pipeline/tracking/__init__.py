@@ -24,7 +24,7 @@ ends with one parent however its jobs raced. Each ending job sets the parent FIN
 its own end time (the parent's status says nothing about the children's).
 
 **Modules.** :mod:`~pipeline.tracking.settings` (the config group, URI checks, server
-health probe), :mod:`~pipeline.tracking.params` (config -> MLflow params),
+probe), :mod:`~pipeline.tracking.params` (config -> MLflow params),
 :mod:`~pipeline.tracking.provenance` (git commit, Hydra job, the tags of every run),
 :mod:`~pipeline.tracking.logger` (:class:`RunLogger`), :mod:`~pipeline.tracking.sweeps`
 (the sweep parent), :mod:`~pipeline.tracking.store` (the SQLite init lock) and

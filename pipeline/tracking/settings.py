@@ -1,4 +1,4 @@
-"""The ``tracking`` config group: its settings, the URI checks and the server health probe."""
+"""The ``tracking`` config group: its settings, the URI checks and the server probe."""
 
 from __future__ import annotations
 
@@ -13,8 +13,15 @@ from urllib.parse import urlsplit
 
 #: URI schemes a job may log to: a local SQLite file or an MLflow tracking server.
 SCHEMES = ("sqlite", "http", "https")
-#: Seconds the start-up check waits for a tracking server's ``/health``.
+#: Seconds the start-up check waits for a tracking server's answer to :data:`PROBE`.
 CHECK_TIMEOUT_S = 3.0
+#: The start-up check's request: a real API call, not ``/health``. MLflow 3 servers check the
+#: Host header of every request except ``/health`` and ``/version`` (DNS-rebinding
+#: protection: by default only localhost and private IPs), so a server reached by a name such
+#: as ``http://mlflow:5000`` answers ``/health`` and refuses the first logging call with 403.
+PROBE = "/api/2.0/mlflow/experiments/search?max_results=1"
+#: The body of MLflow's 403 for a Host it does not allow (mlflow.server.security_utils).
+INVALID_HOST = b"Invalid Host header"
 #: Defaults for MLflow's HTTP client (the user's environment wins). MLflow's own defaults
 #: (7 retries, backoff factor 2, 120 s timeout) turn a server that dies mid-job into
 #: minutes of waiting; these give up after about 10 s of connection errors.
@@ -58,7 +65,9 @@ def check_tracking(tracking: Mapping[str, Any]) -> None:
     """Fail fast, before any work, if runs cannot be logged where ``tracking`` says.
 
     Checks the URI scheme, that a SQLite file's directory exists, and that a tracking
-    server answers ``GET <uri>/health`` within :data:`CHECK_TIMEOUT_S`. Does nothing when
+    server answers ``GET <uri>`` + :data:`PROBE` within :data:`CHECK_TIMEOUT_S` and accepts
+    the Host of ``uri``. A server asking for credentials (401) passes: MLflow's client sends
+    ``MLFLOW_TRACKING_USERNAME``/``_PASSWORD`` or ``_TOKEN`` itself. Does nothing when
     tracking is off. Does not import MLflow.
 
     Raises:
@@ -88,14 +97,23 @@ def check_tracking(tracking: Mapping[str, Any]) -> None:
                 "point tracking.uri elsewhere"
             )
         return
-    url = f"{s.uri.rstrip('/')}/health"
+    url = f"{s.uri.rstrip('/')}{PROBE}"
     try:
         with urllib.request.urlopen(url, timeout=CHECK_TIMEOUT_S) as response:
             response.read(64)
     except urllib.error.HTTPError as e:
+        if e.code == 401:
+            return
+        if e.code == 403 and INVALID_HOST in e.read(200):
+            host = urlsplit(s.uri).netloc.rpartition("@")[2]
+            raise ValueError(
+                f"tracking server {s.uri} rejects the Host header {host!r} (HTTP 403 Invalid "
+                f"Host header; MLflow allows only localhost and private IPs by default): start "
+                f"it with --allowed-hosts {host} (or MLFLOW_SERVER_ALLOWED_HOSTS={host})"
+            ) from None
         raise ValueError(
-            f"tracking server {s.uri} answers GET /health with HTTP {e.code} (is it an MLflow "
-            f"server?): {_FIX}"
+            f"tracking server {s.uri} answers GET {PROBE} with HTTP {e.code} (is it an "
+            f"MLflow server?): {_FIX}"
         ) from None
     except (OSError, ValueError) as e:  # URLError, refused, timeout, bad host
         reason = getattr(e, "reason", e)
