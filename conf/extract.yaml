@@ -3,6 +3,7 @@
 # The arena, robot, rf and agent groups say what the Q-table in train_dir must have been
 # trained with; a Q-table of another arena or discretisation is refused.
 defaults:
+  - extract_schema            # pipeline/schema.py: types and keys
   - arena: obstacles
   - agent: qlearning
   - robot: default

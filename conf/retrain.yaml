@@ -6,6 +6,7 @@
 # discounted return in M' (agent.select_by: return); pi_M is scored by its success in M.
 # Agents with a conf/retrain_agent/<agent>.yaml (dqn) get their budget on M' there.
 defaults:
+  - retrain_schema            # pipeline/schema.py: types and keys
   - arena: obstacles
   - agent: qlearning
   - robot: default

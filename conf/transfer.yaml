@@ -2,6 +2,7 @@
 #   python -m pipeline.stages.transfer
 # Sources: the policies of the study (conf/study.yaml: arenas x agents) under artifacts/train.
 defaults:
+  - study_stage_schema        # pipeline/schema.py: types and keys
   - study@study            # conf/study.yaml: arenas, agents, seed
   - tracking: local
   - _self_

@@ -2,6 +2,7 @@
 #   python -m pipeline.stages.verify arena=obstacles skill=near_obstacle seed=0
 # Writes verify.json (the metrics) and verify.md (a table).
 defaults:
+  - verify_schema             # pipeline/schema.py: types and keys
   - arena: obstacles
   - agent: qlearning
   - robot: default

@@ -7,17 +7,23 @@ own constructors (the agents' config dataclasses, :class:`~pipeline.rewards.Univ
 Ray or MLflow start.
 
 Imported for its side effect: :func:`register` stores the schemas in Hydra's ConfigStore
-(``config_schema`` for the primary config, ``agent/<name>_schema`` for each built-in agent:
-its own config dataclass, declared once in its package).
+(``<stage>_schema`` for each stage's primary config — ``config_schema`` is train's —, and
+``agent/<name>_schema`` for each built-in agent: its own config dataclass, declared once in
+its package). Blocks that a component reads as a dataclass of its own (``h2``, ``verdict``)
+use that dataclass as their schema.
 """
 
-from dataclasses import dataclass, field
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING
+from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from pipeline.agents import registry
+from pipeline.skills.h2 import H2Settings
+from pipeline.skills.verdict import Thresholds
 
 
 @dataclass
@@ -137,10 +143,174 @@ class ConfigSchema:
     resume: bool = False  # continue from out_dir/checkpoint.pt (agents that checkpoint)
 
 
+@dataclass
+class SkillSchema:
+    """``conf/skill/*.yaml``: a skill predicate."""
+
+    name: str = MISSING
+    sensors: Any = "all"  # indices into robot.sensor_angles, or "all"
+    threshold: float = MISSING
+
+
+@dataclass
+class SkillStageSchema:
+    """What the skill stages share: the arena, the agent and the skill of one unit."""
+
+    arena: ArenaSchema = MISSING
+    agent: Any = MISSING  # validated by the agent's own schema (agent/<name>_schema)
+    robot: RobotSchema = MISSING
+    rf: RFSchema = MISSING
+    skill: SkillSchema = MISSING
+    tracking: TrackingSchema = MISSING
+    eval: EvalSchema = field(default_factory=EvalSchema)
+    seed: int = 0
+    out_dir: str = MISSING
+
+
+@dataclass
+class RolloutSchema:
+    """``rollout`` of ``conf/extract.yaml``."""
+
+    episodes: int = MISSING
+    epsilon: float = MISSING
+
+
+@dataclass
+class FigureSchema:
+    """``figure`` of ``conf/extract.yaml``."""
+
+    max_dots: int = MISSING
+
+
+@dataclass
+class ExtractSchema(SkillStageSchema):
+    """``conf/extract.yaml``."""
+
+    train_dir: str = MISSING
+    rollout: RolloutSchema = field(default_factory=RolloutSchema)
+    figure: FigureSchema = field(default_factory=FigureSchema)
+
+
+@dataclass
+class RetrainSchema(SkillStageSchema):
+    """``conf/retrain.yaml``."""
+
+    rule: str = MISSING
+    extract_dir: str = MISSING
+
+
+@dataclass
+class VerifySchema(SkillStageSchema):
+    """``conf/verify.yaml``."""
+
+    train_dir: str = MISSING
+    extract_dir: str = MISSING
+    retrain_dirs: dict[str, str] = field(default_factory=dict)
+    reference_train_dir: str | None = None
+    reference_seed: int | None = None
+    h2: H2Settings = MISSING
+    verdict: Thresholds = MISSING
+
+
+@dataclass
+class StudyStageSchema:
+    """``conf/transfer.yaml`` and ``conf/report.yaml``: stages over the whole study."""
+
+    study: Any = MISSING  # conf/study.yaml
+    agent: Any = None  # an experiment's agent keys (unused here)
+    rf: RFSchema | None = None
+    tracking: TrackingSchema = MISSING
+    eval: EvalSchema = field(default_factory=EvalSchema)
+    artifacts: str = "artifacts"
+    extra_targets: list[str] = field(default_factory=list)
+    out_dir: str = MISSING
+
+
+#: The primary-config schema of each stage (``<name>_schema`` in the defaults list).
+STAGE_SCHEMAS = {
+    "config": ConfigSchema,
+    "extract": ExtractSchema,
+    "retrain": RetrainSchema,
+    "verify": VerifySchema,
+    "study_stage": StudyStageSchema,
+}
+
+
+def numbers(node: Any, key: str = "") -> Iterator[tuple[str, float]]:
+    """Every number of a config (resolved) with its dotted key (``arena.cylinders.0.radius``)."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from numbers(v, f"{key}.{k}" if key else str(k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from numbers(v, f"{key}.{i}")
+    elif isinstance(node, int | float) and not isinstance(node, bool):
+        yield key, float(node)
+
+
+def unknown_keys(node: Any, key: str = "") -> Iterator[str]:
+    """Dotted keys that no schema declares (Hydra's ``+key=value`` adds them to typed nodes)."""
+    if isinstance(node, DictConfig | ListConfig) and (node._is_none() or node._is_missing()):
+        return
+    if isinstance(node, ListConfig):
+        for i, child in enumerate(node._iter_ex(resolve=False)):
+            yield from unknown_keys(child, f"{key}.{i}")
+    elif isinstance(node, DictConfig):
+        schema = OmegaConf.get_type(node)
+        known = {f.name for f in fields(schema)} if is_dataclass(schema) else None
+        for k, child in node.items_ex(resolve=False):
+            dotted = f"{key}.{k}" if key else str(k)
+            if known is not None and k not in known:
+                yield dotted
+            yield from unknown_keys(child, dotted)
+
+
+#: Lower bounds of the shared keys: ``(key, bound, whether the bound itself is allowed)``.
+BOUNDS = (
+    ("seed", 0, True),
+    ("eval.episodes", 1, True),
+    ("eval.trajectories", 1, True),
+    ("eval.paired", 1, True),
+    ("parallel.workers", 0, True),
+    ("parallel.num_cpus", 1, True),
+    ("parallel.cpus_per_worker", 0, False),
+    ("parallel.ray_threads", 0, True),
+    ("parallel.round_ticks", 1, True),
+    ("parallel.max_restarts", 0, True),
+    ("parallel.round_timeout_s", 0, False),
+)
+
+
+def check_values(cfg: DictConfig) -> None:
+    """Refuse values no stage can use, before any work, naming the key.
+
+    Keys no schema declares; NaN or infinity anywhere; the :data:`BOUNDS` (a negative
+    ``seed``, evaluation sizes below 1, Ray settings that could only fail after Ray
+    started); ``parallel.address`` without workers, which would be ignored. Ranges of the
+    agents, the arena and the RF are checked by their own constructors.
+    """
+    for key in unknown_keys(cfg):
+        raise ValueError(f"{key}: no such key (see the stage's conf/*.yaml and pipeline/schema.py)")
+    for key, value in numbers(OmegaConf.to_container(cfg, resolve=True)):
+        if not math.isfinite(value):
+            raise ValueError(f"{key} must be a finite number, got {value}")
+    for key, bound, inclusive in BOUNDS:
+        value = OmegaConf.select(cfg, key)
+        if value is not None and (value < bound if inclusive else value <= bound):
+            raise ValueError(f"{key} must be {'>=' if inclusive else '>'} {bound}, got {value}")
+    parallel = cfg.get("parallel")
+    if parallel is not None and parallel.address is not None and parallel.workers == 0:
+        raise ValueError(
+            f"parallel.address={parallel.address} is set but parallel.workers is 0 (no Ray "
+            "workers): add parallel=ray (or parallel.workers=N)"
+        )
+
+
 def register() -> None:
     """Store the schemas in Hydra's ConfigStore (idempotent)."""
     cs = ConfigStore.instance()
-    cs.store(name="config_schema", node=ConfigSchema)
+    for name, node in STAGE_SCHEMAS.items():
+        cs.store(name=f"{name}_schema", node=node)
     for name, schema in registry.schemas().items():
         cs.store(group="agent", name=f"{name}_schema", node=schema)
 

@@ -11,6 +11,7 @@ from pipeline.arena.layout import LayoutError
 def test_check_env_passes(env_id):
     env = gym.make(env_id)
     check_env(env.unwrapped, skip_render_check=True)
+    assert env.spec.max_episode_steps == 500  # the universal RF's time limit
     env.close()
 
 
@@ -35,6 +36,29 @@ def test_reset_refuses_poses_in_obstacles_or_outside(pose):
     env = gym.make("urf/Obstacles-v0").unwrapped
     with pytest.raises(LayoutError, match="pose .* (overlaps an obstacle|outside the boundary)"):
         env.reset(options={"pose": pose})
+
+
+@pytest.mark.parametrize("pose", [(1.0, 0.5, float("nan")), (float("inf"), 0.5, 0.0)])
+def test_reset_refuses_poses_that_are_not_finite(pose):
+    env = gym.make("urf/Obstacles-v0").unwrapped
+    with pytest.raises(LayoutError, match="arena obstacles: pose .* is not finite"):
+        env.reset(options={"pose": pose})
+
+
+def test_rgb_array_renders_the_arena_with_the_robot():
+    env = gym.make("urf/Open-v0", render_mode="rgb_array")
+    env.reset(options={"pose": (1.0, 0.5, 0.0)})
+    first = env.render()
+    env.reset(options={"pose": (3.0, 2.5, 1.5)})
+    moved = env.render()
+    env.close()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    assert first.shape == moved.shape and not np.array_equal(first, moved)
+
+
+def test_an_unknown_render_mode_is_refused():
+    with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array', got 'ansi'"):
+        gym.make("urf/Open-v0", render_mode="ansi")
 
 
 def test_random_starts_come_from_the_start_region():

@@ -359,3 +359,31 @@ def test_dqn_verify_names_the_missing_retrain(dqn_trained, dqn_extracted, tmp_pa
     ):
         verify.run(config("verify", *args, "agent=dqn"))
     assert not (tmp_path / "x").exists()
+
+
+STAGES = ["config", "extract", "retrain", "verify", "transfer", "report"]
+
+
+@pytest.mark.parametrize("stage", STAGES)
+def test_every_stage_config_has_a_schema(stage):
+    with pytest.raises(Exception) as refused:
+        config(stage, "eval.episodes=abc")
+    text = f"{refused.value}\n{refused.value.__cause__}"
+    assert "eval.episodes" in text
+    assert "'abc' of type 'str' could not be converted to Integer" in text
+
+
+@pytest.mark.parametrize("stage", STAGES)
+def test_keys_no_schema_declares_are_refused_however_added(stage):
+    from pipeline.schema import check_values
+
+    check_values(config(stage))  # the shipped configs declare every key they have
+    with pytest.raises(ValueError, match="^eval.episodez: no such key"):
+        check_values(config(stage, "+eval.episodez=3"))
+
+
+@pytest.mark.parametrize("stage", ["extract", "retrain", "verify"])
+def test_the_skill_stages_type_their_arena_and_skill(stage):
+    for override in ("arena.copies=abc", "skill.threshold=near"):
+        with pytest.raises(Exception, match=override.split("=")[0]):
+            config(stage, override)

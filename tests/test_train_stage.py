@@ -118,3 +118,29 @@ def test_bad_values_are_refused_before_any_work(override, message):
 
     with pytest.raises(ValueError, match=message):
         build(compose_config(override))
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("agent.q_init=nan", "agent.q_init must be a finite number, got nan"),
+        ("arena.cylinders.0.radius=inf", "arena.cylinders.0.radius must be a finite number"),
+        ("eval.episodes=0", "eval.episodes must be >= 1, got 0"),
+        ("eval.episodes=-1", "eval.episodes must be >= 1, got -1"),
+        ("eval.trajectories=0", "eval.trajectories must be >= 1, got 0"),
+        ("seed=-1", "seed must be >= 0, got -1"),
+        ("parallel.workers=-1", "parallel.workers must be >= 0, got -1"),
+        ("parallel.address=auto", "parallel.address=auto is set but parallel.workers is 0"),
+    ],
+)
+def test_values_no_stage_can_use_end_it_with_one_line_before_any_work(
+    override, message, tmp_path, capsys
+):
+    """run_or_exit checks the values before the stage (and its MLflow run) starts."""
+    from pipeline.stages import run_or_exit
+
+    started = []
+    with pytest.raises(SystemExit) as ended:
+        run_or_exit(started.append, config(f"out_dir={tmp_path}/x", *TINY, override))
+    assert str(ended.value).startswith("error: ") and message in str(ended.value)
+    assert "\n" not in str(ended.value) and started == []

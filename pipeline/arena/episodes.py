@@ -55,6 +55,9 @@ class ArenaBatch:
     def check_poses(self, idx: np.ndarray, pose: np.ndarray) -> None:
         """Refuse poses outside the boundary or overlapping an obstacle (LayoutError)."""
         pose = np.asarray(pose, dtype=np.float64).reshape(-1, 3)
+        if not np.all(np.isfinite(pose)):
+            bad = pose[np.argmax(~np.all(np.isfinite(pose), axis=1))]
+            raise LayoutError(f"arena {self.layout.name}: pose {tuple(bad)} is not finite")
         outside = ~self.layout.inside(pose[:, :2])
         overlap = self.core.overlapping(np.asarray(idx), pose)
         for bad, why in (

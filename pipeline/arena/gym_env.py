@@ -8,6 +8,7 @@ from gymnasium import spaces
 
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.layout import Layout
+from pipeline.plots import arena_figure, plt
 
 
 class ArenaEnv(gym.Env):
@@ -36,12 +37,20 @@ class ArenaEnv(gym.Env):
     ``reset(seed=..., options={"pose": (x, y, yaw)})`` places the robot exactly there
     (a pose overlapping an obstacle or outside the boundary is refused); without a pose a
     start is drawn uniformly from the layout's start region with ``self.np_random``.
+
+    ## Rendering
+    ``render_mode="rgb_array"``: :meth:`render` returns the arena with the robot and its
+    proximity rays (Fig. 1 of the report) as an RGB array.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, arena: str = "open", **overrides: Any):
+    def __init__(self, arena: str = "open", render_mode: str | None = None, **overrides: Any):
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
         self._batch = make_arena_batch(arena, copies=1, **overrides)
+        self._obs = np.zeros(2 + self._batch.robot.n_sensors, dtype=np.float32)
         robot, layout = self._batch.robot, self._batch.layout
         diag = float(
             np.hypot(
@@ -88,8 +97,8 @@ class ArenaEnv(gym.Env):
             self._batch.check_poses(np.array([0]), pose)
         else:
             pose = self._batch.sample_starts(self.np_random, 1)
-        obs = self._batch.reset(np.array([0]), pose)
-        return obs[0].copy(), {}
+        self._obs = self._batch.reset(np.array([0]), pose)[0].copy()
+        return self._obs.copy(), {}
 
     def step(self, action: int):
         """Move the robot by ``action``; returns ``(obs, reward, terminated, truncated, info)``."""
@@ -97,13 +106,28 @@ class ArenaEnv(gym.Env):
             raise ValueError(f"action must be one of 0..{self.action_space.n - 1}, got {action!r}")
         out = self._batch.step(np.array([int(action)]))
         info = {"reached_light": bool(out.reached[0]), "blocked": bool(out.blocked[0])}
+        self._obs = out.obs[0].copy()
         return (
-            out.obs[0].copy(),
+            self._obs.copy(),
             float(out.reward[0]),
             bool(out.terminated[0]),
             bool(out.truncated[0]),
             info,
         )
+
+    def render(self) -> np.ndarray | None:
+        """The arena, the robot and its rays as an (H, W, 3) uint8 array (``rgb_array``)."""
+        if self.render_mode is None:
+            return None
+        batch = self._batch
+        fig = arena_figure(
+            batch.layout, batch.rf.k_min, batch.pose[0], batch.robot.radius,
+            batch.robot.sensor_angles, self._obs[2:],
+        )  # fmt: skip
+        fig.canvas.draw()
+        image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        plt.close(fig)
+        return image
 
     def close(self) -> None:
         """Release the PyBullet client."""

@@ -40,8 +40,8 @@ from pipeline.skills.stats import discordant, mcnemar_exact
 from pipeline.skills.verification import composite_policy
 
 
-@dataclass(frozen=True)
-class H2Settings:
+@dataclass
+class H2Settings:  # not frozen: it is also the schema of its config block
     """``h2`` of ``conf/verify.yaml``."""
 
     starts: int

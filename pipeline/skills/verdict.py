@@ -24,8 +24,8 @@ from pipeline.skills.stats import hierarchical_bootstrap, stratified_bootstrap_i
 CRITERIA = ("a", "b", "c", "d")
 
 
-@dataclass(frozen=True)
-class Thresholds:
+@dataclass
+class Thresholds:  # not frozen: it is also the schema of its config block
     """``verdict`` of ``conf/verify.yaml``."""
 
     exact_agreement: float

@@ -8,6 +8,8 @@ from typing import Any, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
 
+from pipeline.schema import check_values  # also registers the config schemas with Hydra
+
 T = TypeVar("T")
 log = logging.getLogger(__name__)
 
@@ -15,9 +17,11 @@ log = logging.getLogger(__name__)
 def run_or_exit(run: Callable[[DictConfig], T], cfg: DictConfig) -> T:
     """Run a stage; a bad input (``ValueError``/``FileNotFoundError``) ends it with one line.
 
-    The message is logged and printed as ``error: ...`` and the process exits with status 1.
+    The config's values are checked first (:func:`~pipeline.schema.check_values`). The
+    message is logged and printed as ``error: ...`` and the process exits with status 1.
     """
     try:
+        check_values(cfg)
         return run(cfg)
     except (ValueError, FileNotFoundError) as e:
         log.error("%s", e)

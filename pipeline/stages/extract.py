@@ -21,7 +21,6 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
-import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
 from pipeline.io import save_figure, save_json, save_npz
 from pipeline.mdp.rules import RULES
 from pipeline.skills.experience import Experience, behaviour_policy, record_rollouts

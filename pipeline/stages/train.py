@@ -15,7 +15,6 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
-import pipeline.schema  # noqa: F401  (registers the config schemas)
 from pipeline.agents import registry
 from pipeline.agents.base import Agent, Trained, TrainJob
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch

@@ -46,7 +46,6 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
-import pipeline.schema  # noqa: F401  (registers the config schemas of the groups)
 from pipeline.agents.base import QFunction
 from pipeline.arena.evaluate import evaluate
 from pipeline.config import container
