@@ -1,5 +1,6 @@
-"""Where the Hydra config tree lives, and loading one group file outside Hydra."""
+"""Where the Hydra config tree lives, loading one group file outside Hydra, and YAML checks."""
 
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -59,3 +60,36 @@ def structured(schema: type, node: Any, prefix: str = "agent") -> Any:
         key = getattr(e, "full_key", None)
         where = f"{prefix}.{key}" if key else prefix
         raise ValueError(f"{where}: {str(e).splitlines()[0]}") from None
+
+
+def config_dirs(argv: Sequence[str]) -> list[Path]:
+    """:data:`CONF_DIR` and the config directories a Hydra command line adds to it.
+
+    Those are ``--config-dir DIR`` (``-cd``, ``--config-dir=DIR``) and the ``file://``
+    entries of ``hydra.searchpath=[...]``.
+    """
+    dirs = [CONF_DIR]
+    for i, arg in enumerate(argv):
+        if arg in ("--config-dir", "-cd") and i + 1 < len(argv):
+            dirs.append(Path(argv[i + 1]))
+        elif arg.startswith("--config-dir="):
+            dirs.append(Path(arg.split("=", 1)[1]))
+        elif arg.lstrip("+").startswith("hydra.searchpath="):
+            entries = arg.split("=", 1)[1].strip("[]").split(",")
+            dirs += [Path(e.strip()[len("file://") :]) for e in entries if "file://" in e]
+    return dirs
+
+
+def malformed_yaml(dirs: Iterable[Path]) -> str | None:
+    """The first YAML file under ``dirs`` that does not parse, as one line; None if all do."""
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    for root in dirs:
+        for path in sorted(Path(root).rglob("*.yaml")):
+            try:
+                yaml.load(path.read_text(), Loader=loader)  # noqa: S506 (a safe loader)
+            except yaml.YAMLError as e:
+                mark = getattr(e, "problem_mark", None)
+                where = f" line {mark.line + 1}, column {mark.column + 1}:" if mark else ""
+                problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+                return f"{path}:{where} malformed YAML ({problem}); fix the file"
+    return None

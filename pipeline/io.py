@@ -1,10 +1,15 @@
-"""Atomic artefact writing: a killed stage never leaves a half-written file behind."""
+"""Artefacts: written atomically, read with errors that name the file and its stage.
+
+A killed stage never leaves a half-written file behind; a missing, corrupt or truncated
+artefact is one line naming it and the stage that writes it.
+"""
 
 import csv
 import io
 import json
 import os
 import tempfile
+import zipfile
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -74,20 +79,76 @@ def save_npz(path: str | Path, meta: dict[str, Any], **arrays: np.ndarray) -> No
         tmp.write_bytes(buf.getvalue())
 
 
+#: Which stage writes an artefact, by file name (others: by ``artifacts/<stage>/...``).
+MAKERS = {
+    "q_table.npz": "train",
+    "checkpoint.pt": "train",
+    "skill_rf.npz": "extract",
+    "experience.npz": "extract",
+    "q_skill.npz": "retrain",
+    "h2.npz": "verify",
+    "verify.json": "verify",
+    "transfer.json": "transfer",
+}
+STAGES = ("train", "extract", "retrain", "verify", "transfer", "report")
+#: What reading a damaged artefact raises (zip, pickle, JSON and torch's own errors).
+CORRUPT = (zipfile.BadZipFile, EOFError, OSError, KeyError, ValueError, RuntimeError)
+
+
+def maker(path: str | Path) -> str:
+    """The stage that writes ``path`` ("the train stage"), as far as its name tells."""
+    path = Path(path)
+    stage = MAKERS.get(path.name) or next(
+        (part for part in reversed(path.parent.parts) if part in STAGES), None
+    )
+    return f"the {stage} stage" if stage else "the stage that writes it"
+
+
+def corrupt(path: str | Path, error: BaseException | str) -> ValueError:
+    """The one-line error for an unreadable artefact (raise it ``from None``)."""
+    if isinstance(error, BaseException):
+        text = str(error).splitlines()[0][:120] if str(error) else ""
+        error = f"{type(error).__name__}: {text}" if text else type(error).__name__
+    return ValueError(
+        f"artefact {path} is corrupt or truncated ({error}): delete it and rerun {maker(path)}"
+    )
+
+
+def require_file(path: str | Path) -> Path:
+    """``path`` if it is a file; else FileNotFoundError naming it and its stage."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"artefact {path} not found: run {maker(path)} first")
+    return path
+
+
 def load_npz(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """Read an ``.npz`` written by :func:`save_npz`: ``(meta, arrays)``.
 
     Raises:
         FileNotFoundError: naming the missing artefact.
+        ValueError: naming a corrupt or truncated one (or one that is not an ``.npz``).
 
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"artefact {path} not found: run the stage that writes it first")
-    with np.load(path) as data:
-        arrays = {k: data[k] for k in data.files if k != "meta"}
-        meta = json.loads(str(data["meta"]))
+    path = require_file(path)
+    if not zipfile.is_zipfile(path):  # np.load would try it as a pickle
+        raise corrupt(path, "not an .npz archive")
+    try:
+        with np.load(path) as data:
+            arrays = {k: data[k] for k in data.files if k != "meta"}
+            meta = json.loads(str(data["meta"]))
+    except CORRUPT as e:
+        raise corrupt(path, e) from None
     return meta, arrays
+
+
+def load_json(path: str | Path) -> Any:
+    """Read a JSON artefact (e.g. ``metrics.json``), naming a missing or corrupt one."""
+    path = require_file(path)
+    try:
+        return json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as e:
+        raise corrupt(path, e) from None
 
 
 def save_figure(path: str | Path, fig: Any) -> None:

@@ -5,7 +5,6 @@ Pure readers and plotters; :mod:`pipeline.stages.report` wires them and writes
 """
 
 import csv
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -18,14 +17,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pipeline.arena.layout import Layout  # noqa: E402
+from pipeline.io import load_json  # noqa: E402
 from pipeline.plots import draw_layout, plot_success  # noqa: E402
 
 
 def read_json(path: Path) -> dict[str, Any]:
-    """A stage's JSON output; a missing one names the stage to run."""
-    if not path.is_file():
-        raise FileNotFoundError(f"{path} not found: run the stage that writes it (dvc repro)")
-    return json.loads(path.read_text())
+    """A stage's JSON output; a missing or corrupt one names the stage to run."""
+    return load_json(path)
 
 
 def read_curve(path: Path) -> list[dict[str, float]]:

@@ -284,13 +284,16 @@ BOUNDS = (
 def check_values(cfg: DictConfig) -> None:
     """Refuse values no stage can use, before any work, naming the key.
 
-    Keys no schema declares; NaN or infinity anywhere; the :data:`BOUNDS` (a negative
-    ``seed``, evaluation sizes below 1, Ray settings that could only fail after Ray
-    started); ``parallel.address`` without workers, which would be ignored. Ranges of the
-    agents, the arena and the RF are checked by their own constructors.
+    Keys no schema declares; mandatory values left unset; NaN or infinity anywhere; the
+    :data:`BOUNDS` (a negative ``seed``, evaluation sizes below 1, Ray settings that could
+    only fail after Ray started); ``parallel.address`` without workers, which would be
+    ignored. Ranges of the agents, the arena and the RF are checked by their own
+    constructors.
     """
     for key in unknown_keys(cfg):
         raise ValueError(f"{key}: no such key (see the stage's conf/*.yaml and pipeline/schema.py)")
+    for key in sorted(OmegaConf.missing_keys(cfg)):
+        raise ValueError(f"{key} is missing: set it in its YAML file or with {key}=...")
     for key, value in numbers(OmegaConf.to_container(cfg, resolve=True)):
         if not math.isfinite(value):
             raise ValueError(f"{key} must be a finite number, got {value}")

@@ -203,3 +203,20 @@ def test_the_dqn_experiment_selects_the_neural_agent():
     cfg = compose_config("experiment=dqn")
     assert cfg.agent.name == "dqn" and cfg.out_dir == "artifacts/train/obstacles-dqn-seed0"
     assert cfg.agent.loss.n_steps == 3 and cfg.resume is False
+
+
+@pytest.mark.parametrize("how", ["truncated", "random bytes"])
+def test_a_damaged_network_is_one_line_naming_it_and_its_stage(tmp_path, how):
+    from pipeline.agents.dqn.parts import load_q_net, make_qnet, save_q_net
+
+    run_dir = tmp_path / "artifacts" / "train" / "obstacles-dqn-seed0"
+    run_dir.mkdir(parents=True)
+    save_q_net(run_dir / "q_net.pt", make_qnet(11, 3, (8,)), {"n_obs": 11, "n_actions": 3})
+    whole = (run_dir / "q_net.pt").read_bytes()
+    damaged = whole[: len(whole) // 2] if how == "truncated" else os.urandom(len(whole))
+    (run_dir / "q_net.pt").write_bytes(damaged)
+    with pytest.raises(ValueError) as refused:
+        load_q_net(run_dir)
+    message = str(refused.value)
+    assert message.startswith(f"artefact {run_dir / 'q_net.pt'} is corrupt or truncated")
+    assert message.endswith("rerun the train stage") and "\n" not in message

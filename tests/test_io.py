@@ -1,4 +1,4 @@
-"""Artefacts are written atomically and get the umask's mode, like any file the user makes."""
+"""Artefacts are written atomically with the umask's mode, and read with one-line errors."""
 
 import os
 import stat
@@ -6,7 +6,7 @@ import stat
 import numpy as np
 import pytest
 
-from pipeline.io import atomic_path, load_npz, save_json, save_npz
+from pipeline.io import atomic_path, load_json, load_npz, save_json, save_npz
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
@@ -31,3 +31,40 @@ def test_a_failed_write_leaves_neither_the_file_nor_a_temp_file(tmp_path):
         tmp.write_text("half")
         raise RuntimeError("killed")
     assert list(tmp_path.iterdir()) == []
+
+
+def damaged(tmp_path, name, how):
+    """An artefact under ``artifacts/<stage>/run`` written whole, then damaged ``how``."""
+    path = tmp_path / "artifacts" / "train" / "run" / name
+    path.parent.mkdir(parents=True)
+    if name.endswith(".npz"):
+        save_npz(path, {"seed": 0}, q=np.arange(1000.0))
+    else:
+        save_json(path, {"eval/success_rate": 1.0})
+    whole = path.read_bytes()
+    path.write_bytes(whole[: len(whole) // 2] if how == "truncated" else os.urandom(len(whole)))
+    return path
+
+
+@pytest.mark.parametrize("how", ["truncated", "random bytes"])
+@pytest.mark.parametrize(
+    ("name", "load", "stage"),
+    [
+        ("q_table.npz", load_npz, "train"),
+        ("skill_rf.npz", load_npz, "extract"),
+        ("metrics.json", load_json, "train"),  # by its directory artifacts/train/...
+    ],
+)
+def test_a_damaged_artefact_is_one_line_naming_it_and_its_stage(tmp_path, name, load, stage, how):
+    path = damaged(tmp_path, name, how)
+    with pytest.raises(ValueError) as refused:
+        load(path)
+    message = str(refused.value)
+    assert message.startswith(f"artefact {path} is corrupt or truncated")
+    assert message.endswith(f"rerun the {stage} stage") and "\n" not in message
+    assert "allow_pickle" not in message  # not numpy's advice to load it unsafely
+
+
+def test_a_missing_artefact_names_the_stage_that_writes_it(tmp_path):
+    with pytest.raises(FileNotFoundError, match="q_skill.npz not found: run the retrain stage"):
+        load_npz(tmp_path / "q_skill.npz")

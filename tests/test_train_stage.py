@@ -144,3 +144,34 @@ def test_values_no_stage_can_use_end_it_with_one_line_before_any_work(
         run_or_exit(started.append, config(f"out_dir={tmp_path}/x", *TINY, override))
     assert str(ended.value).startswith("error: ") and message in str(ended.value)
     assert "\n" not in str(ended.value) and started == []
+
+
+def user_arena(tmp_path, name, text):
+    """A user's arena file in a config dir of their own (``hydra.searchpath``)."""
+    (tmp_path / "conf" / "arena").mkdir(parents=True, exist_ok=True)
+    (tmp_path / "conf" / "arena" / f"{name}.yaml").write_text(text)
+    return f"hydra.searchpath=[file://{tmp_path / 'conf'}]"
+
+
+def test_cli_malformed_yaml_is_one_line_naming_the_file_and_line(tmp_path):
+    searchpath = user_arena(tmp_path, "broken", "name: broken\nboundary: [0, 0, 4\nlight: [1, 1]\n")
+    proc = cli(searchpath, "arena=broken", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    path = tmp_path / "conf" / "arena" / "broken.yaml"
+    assert proc.stderr.strip().endswith(
+        f"error: {path}: line 3, column 6: malformed YAML "
+        "(did not find expected ',' or ']'); fix the file"
+    )
+    assert not (tmp_path / "x").exists()
+
+
+def test_cli_arena_without_a_light_names_the_key(tmp_path):
+    text = (REPO / "conf/arena/open.yaml").read_text().replace("name: open", "name: dark")
+    dark = "\n".join(line for line in text.splitlines() if not line.startswith("light:"))
+    proc = cli(
+        user_arena(tmp_path, "dark", dark), "arena=dark", f"out_dir={tmp_path}/x", cwd=tmp_path
+    )
+    assert proc.returncode == 1
+    assert proc.stderr.strip().endswith(
+        "error: arena.light is missing: set it in its YAML file or with arena.light=..."
+    )

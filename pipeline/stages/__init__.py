@@ -8,10 +8,22 @@ from typing import Any, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
 
+from pipeline.config import config_dirs, malformed_yaml
 from pipeline.schema import check_values  # also registers the config schemas with Hydra
 
 T = TypeVar("T")
 log = logging.getLogger(__name__)
+
+
+def cli(main: Callable[[], Any]) -> None:
+    """Run a stage's Hydra ``main``; a malformed YAML file in its config tree is one line.
+
+    (Hydra would print the parser's traceback.) The files are parsed first, ~10 ms.
+    """
+    problem = malformed_yaml(config_dirs(sys.argv[1:]))
+    if problem:
+        sys.exit(f"error: {problem}")
+    main()
 
 
 def run_or_exit(run: Callable[[DictConfig], T], cfg: DictConfig) -> T:

@@ -26,7 +26,7 @@ from pipeline.mdp.rules import RULES
 from pipeline.skills.experience import Experience, behaviour_policy, record_rollouts
 from pipeline.skills.figures import skill_rf_figure
 from pipeline.skills.rf import ExitRF
-from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.stages import cli, run_or_exit, tracked_stage
 from pipeline.stages.skill_inputs import arena_batch, load_pi_m, parts
 
 log = logging.getLogger(__name__)
@@ -140,4 +140,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    cli(main)

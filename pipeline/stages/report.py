@@ -45,7 +45,7 @@ from pipeline.report import (
 )
 from pipeline.skills.figures import exit_figure, loss_figure
 from pipeline.skills.verdict import Thresholds
-from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.stages import cli, run_or_exit, tracked_stage
 from pipeline.study import extract_dir, train_dir, transfer_dir, verify_dir
 from pipeline.tracking import git_commit
 
@@ -259,4 +259,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    cli(main)

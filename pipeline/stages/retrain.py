@@ -24,7 +24,7 @@ from pipeline.config import container
 from pipeline.io import save_csv, save_json
 from pipeline.mdp.rules import ExitRule, exit_rule
 from pipeline.skills.env import SkillEnv
-from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.stages import cli, run_or_exit, tracked_stage
 from pipeline.stages.skill_inputs import Parts, arena_batch, load_skill_rf, parts
 
 log = logging.getLogger(__name__)
@@ -99,4 +99,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    cli(main)

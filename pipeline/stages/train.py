@@ -22,7 +22,7 @@ from pipeline.arena.evaluate import Evaluation, evaluate
 from pipeline.config import container
 from pipeline.io import save_csv, save_figure, save_json
 from pipeline.plots import arena_figure, learning_curve_figure, trajectories_figure
-from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.stages import cli, run_or_exit, tracked_stage
 from pipeline.sweep import write_job_summary
 
 log = logging.getLogger(__name__)
@@ -156,4 +156,4 @@ def main(cfg: DictConfig) -> float:
 
 
 if __name__ == "__main__":
-    main()
+    cli(main)

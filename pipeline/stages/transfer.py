@@ -22,7 +22,7 @@ from pipeline.arena.evaluate import evaluate
 from pipeline.config import load_group
 from pipeline.io import save_csv, save_figure, save_json
 from pipeline.plots import transfer_figure
-from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.stages import cli, run_or_exit, tracked_stage
 from pipeline.study import train_dir
 
 log = logging.getLogger(__name__)
@@ -130,4 +130,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    cli(main)

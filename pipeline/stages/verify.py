@@ -54,7 +54,7 @@ from pipeline.mdp.rules import RULE_NAMES, exit_rule
 from pipeline.skills.experience import Experience, record_rollouts
 from pipeline.skills.h2 import H2Settings, exit_errors, exit_metrics, unit_measures
 from pipeline.skills.verification import composite_policy
-from pipeline.stages import run_or_exit, tracked_stage
+from pipeline.stages import cli, run_or_exit, tracked_stage
 from pipeline.stages.skill_inputs import (
     Parts,
     arena_batch,
@@ -251,4 +251,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    cli(main)

@@ -7,6 +7,7 @@ The training loop is :mod:`pipeline.agents.dqn.loop`, the config
 the public artefact ``q_net.pt`` with :func:`save_q_net` / :func:`load_dqn_policy`.
 """
 
+import pickle
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +23,7 @@ from torchrl.objectives import DQNLoss, SoftUpdate
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.arena.evaluate import Policy
 from pipeline.arena.torchrl_env import ObsTransform
-from pipeline.io import atomic_path
+from pipeline.io import CORRUPT, atomic_path, corrupt
 
 #: The network artefact of a DQN training run (in its ``out_dir``).
 Q_NET = "q_net.pt"
@@ -174,10 +175,13 @@ def load_q_net(train_dir: str | Path) -> tuple[MLP, dict[str, Any]]:
             f"artefact {path} not found: train a DQN first (python -m pipeline.stages.train "
             f"agent=dqn out_dir={Path(train_dir)})"
         )
-    saved = torch.load(path, map_location="cpu", weights_only=True)
-    meta = saved["meta"]
-    net = make_qnet(int(meta["n_obs"]), int(meta["n_actions"]), tuple(meta["hidden"]))
-    net.load_state_dict(saved["state_dict"])
+    try:
+        saved = torch.load(path, map_location="cpu", weights_only=True)
+        meta = saved["meta"]
+        net = make_qnet(int(meta["n_obs"]), int(meta["n_actions"]), tuple(meta["hidden"]))
+        net.load_state_dict(saved["state_dict"])
+    except (*CORRUPT, pickle.UnpicklingError, TypeError) as e:
+        raise corrupt(path, e) from None
     net.eval()
     return net, meta
 
