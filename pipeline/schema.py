@@ -8,9 +8,10 @@ Ray or MLflow start.
 
 Imported for its side effect: :func:`register` stores the schemas in Hydra's ConfigStore
 (``<stage>_schema`` for each stage's primary config — ``config_schema`` is train's —, and
-``agent/<name>_schema`` for each built-in agent: its own config dataclass, declared once in
-its package). Blocks that a component reads as a dataclass of its own (``h2``, ``verdict``)
-use that dataclass as their schema.
+``agent_<name>_schema`` for each built-in agent: its own config dataclass, declared once in
+its package; ``conf/agent/<name>.yaml`` names it as ``/agent_<name>_schema@_here_``, so
+``--help`` does not list it as an ``agent=`` option). Blocks that a component reads as a
+dataclass of its own (``h2``, ``verdict``) use that dataclass as their schema.
 """
 
 import math
@@ -314,8 +315,8 @@ def register() -> None:
     cs = ConfigStore.instance()
     for name, node in STAGE_SCHEMAS.items():
         cs.store(name=f"{name}_schema", node=node)
-    for name, schema in registry.schemas().items():
-        cs.store(group="agent", name=f"{name}_schema", node=schema)
+    for name, schema in registry.schemas().items():  # top level: not an option of `agent=`
+        cs.store(name=f"agent_{name}_schema", node=schema)
 
 
 register()

@@ -397,3 +397,12 @@ def test_a_bad_argument_gives_a_one_line_error(argv, capsys):
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "error:" in err
+
+
+@pytest.mark.parametrize("command", ["check", "bench"])
+def test_each_command_describes_its_options_and_their_defaults(command, capsys):
+    with pytest.raises(SystemExit) as ended:
+        main([command, "--help"])
+    text = capsys.readouterr().out
+    assert ended.value.code == 0
+    assert "--states STATES" in text and "(default: " in text and "discount, in [0, 1)" in text

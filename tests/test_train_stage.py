@@ -175,3 +175,9 @@ def test_cli_arena_without_a_light_names_the_key(tmp_path):
     assert proc.stderr.strip().endswith(
         "error: arena.light is missing: set it in its YAML file or with arena.light=..."
     )
+
+
+def test_cli_help_offers_the_agents_and_not_their_schemas(tmp_path):
+    proc = cli("--help", cwd=tmp_path)
+    assert proc.returncode == 0
+    assert "agent: dqn, qlearning\n" in proc.stdout and "_schema" not in proc.stdout

@@ -1,6 +1,6 @@
 # Tabular Q-learning (the paper's algorithm), the same settings in every arena.
 defaults:
-  - qlearning_schema       # pipeline/schema.py
+  - /agent_qlearning_schema@_here_       # pipeline/schema.py
   - _self_
 
 name: qlearning

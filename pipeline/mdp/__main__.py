@@ -53,19 +53,46 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m pipeline.mdp", description="eq. 3 on random MDPs, and solver timings"
     )
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    check = commands.add_parser("check", help="agreement of M' with M on random MDPs")
-    check.add_argument("--states", type=_int_at_least(MIN_STATES), default=30)
-    check.add_argument("--actions", type=_int_at_least(1), default=4)
-    check.add_argument("--trials", type=_int_at_least(1), default=500)
-    check.add_argument("--seed", type=_int_at_least(0), default=0)
-    check.add_argument("--gamma", type=_discount, default=0.9)
-    bench = commands.add_parser("bench", help="time q_values, skill_mdp, estimate_mdp")
-    bench.add_argument("--states", type=_int_at_least(MIN_STATES), default=20_000)
-    bench.add_argument("--actions", type=_int_at_least(1), default=5)
-    bench.add_argument("--successors", type=_int_at_least(2), default=4)
-    bench.add_argument("--gamma", type=_discount, default=0.99)
-    bench.add_argument("--transitions", type=_int_at_least(1), default=3_000_000)
-    bench.add_argument("--seed", type=_int_at_least(0), default=0)
+    check = commands.add_parser(
+        "check",
+        help="agreement of M' with M on random MDPs",
+        description="Build M' for a random skill of random MDPs (eq. 3 and exit_value) and "
+        "compare its optimal policy with M's on the skill.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    check.add_argument(
+        "--states", type=_int_at_least(MIN_STATES), default=30, help="states of each random MDP"
+    )
+    check.add_argument("--actions", type=_int_at_least(1), default=4, help="actions per state")
+    check.add_argument(
+        "--trials",
+        type=_int_at_least(1),
+        default=500,
+        help="random MDPs (each with a random skill)",
+    )
+    check.add_argument("--seed", type=_int_at_least(0), default=0, help="RNG seed")
+    check.add_argument("--gamma", type=_discount, default=0.9, help="discount, in [0, 1)")
+    bench = commands.add_parser(
+        "bench",
+        help="time q_values, skill_mdp, estimate_mdp",
+        description="Time the finite-MDP solvers on one large random MDP.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    bench.add_argument(
+        "--states", type=_int_at_least(MIN_STATES), default=20_000, help="states of the MDP"
+    )
+    bench.add_argument("--actions", type=_int_at_least(1), default=5, help="actions per state")
+    bench.add_argument(
+        "--successors", type=_int_at_least(2), default=4, help="successor states per (s, a)"
+    )
+    bench.add_argument("--gamma", type=_discount, default=0.99, help="discount, in [0, 1)")
+    bench.add_argument(
+        "--transitions",
+        type=_int_at_least(1),
+        default=3_000_000,
+        help="sampled transitions for estimate_mdp",
+    )
+    bench.add_argument("--seed", type=_int_at_least(0), default=0, help="RNG seed")
     return parser
 
 
