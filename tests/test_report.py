@@ -69,7 +69,7 @@ def test_a_missing_artefact_names_the_stage_to_run_and_writes_nothing(tmp_path):
         f"out_dir={tmp_path / 'reports'}",
         config_name="report",
     )
-    with pytest.raises(FileNotFoundError, match="metrics.json not found: run the stage"):
+    with pytest.raises(FileNotFoundError, match="metrics.json not found: run the train stage"):
         report.run(cfg)
     assert not (tmp_path / "reports").exists()
 

@@ -214,8 +214,7 @@ def test_cli_missing_input_is_one_line_before_any_work(tmp_path):
     assert proc.returncode != 0
     last = proc.stderr.strip().splitlines()[-1]
     assert last == (
-        f"error: artefact {tmp_path}/nowhere/skill_rf.npz not found: run the stage that writes "
-        "it first"
+        f"error: artefact {tmp_path}/nowhere/skill_rf.npz not found: run the extract stage first"
     )
     assert "retraining" not in proc.stderr and not (tmp_path / "x" / "q_skill.npz").exists()
 
