@@ -111,6 +111,39 @@ def test_the_transfer_diagonal_repeats_each_policys_own_evaluation(clone, first_
         assert float(diagonal["mean_steps"]) == own["eval/mean_steps"]
 
 
+def test_every_run_in_mlflow_says_what_it_found_and_where_it_belongs(clone, first_repro):
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(f"sqlite:///{clone / 'mlflow.db'}")
+    (exp,) = client.search_experiments(filter_string="name = 'urf-smoke'")
+    runs = client.search_runs([exp.experiment_id], max_results=1000)
+    by_stage = {}
+    for r in runs:
+        by_stage.setdefault(r.data.tags["stage"], []).append(r)
+        assert r.info.status == "FINISHED"
+        assert (
+            r.data.tags["mlflow.source.name"] == f"python -m pipeline.stages.{r.data.tags['stage']}"
+        )
+        assert r.data.tags["mlflow.note.content"]  # the headline, in the runs table
+    assert {s: len(v) for s, v in by_stage.items()} == {
+        "train": len(ARENAS) * len(AGENTS) * len(SEEDS),
+        "extract": len(ARENAS) * len(AGENTS) * len(SEEDS),
+        "retrain": len(ARENAS) * len(AGENTS) * len(SEEDS) * len(RULES),
+        "verify": len(ARENAS) * len(AGENTS) * len(SEEDS),
+        "transfer": 1,
+        "report": 1,
+    }
+    assert all(r.data.tags["mlflow.note.content"].startswith("success ") for r in by_stage["train"])
+    assert {(r.data.tags["skill"], r.data.tags["rule"]) for r in by_stage["retrain"]} == {
+        ("near_obstacle", rule) for rule in RULES
+    }
+    (transfer,) = by_stage["transfer"]
+    cells = {k for k in transfer.data.metrics if k.startswith("transfer/")}
+    assert len(cells) == len(AGENTS) * len(ARENAS) * (len(ARENAS) + 1)  # + the open arena
+    (report,) = by_stage["report"]
+    assert report.data.tags["mlflow.note.content"].startswith("H2: ")
+
+
 def test_a_second_repro_runs_nothing_and_the_status_is_clean(clone, first_repro):
     again = dvc(clone, "repro")
     assert "Running stage" not in again

@@ -34,7 +34,7 @@ HISTORY_KEYS = (
     "train/greedy_success_rate",
     "train/episodes",
     "train/epsilon",
-    "train/alpha",
+    "train/alpha",  # the DQN logs train/lr
     "perf/steps_per_s",
 )
 N_POINTS = 200

@@ -59,6 +59,7 @@ class SnapshotSelector:
         self.batch, self.starts, self.score = batch, starts, score
         self.best_score, self.best_q, self.best_step = -np.inf, None, 0
         self.scores: list[tuple[int, float]] = []
+        self.seconds = 0.0  # spent scoring snapshots
 
     def policy(self, q: Any) -> Policy:
         """The greedy policy of the learner's live state ``q``."""
@@ -70,7 +71,9 @@ class SnapshotSelector:
 
     def offer(self, q: Any, step: int) -> float:
         """Score the greedy policy of ``q``; keep a snapshot if it is the best so far."""
+        start = time.perf_counter()
         score = self.score(self.batch, self.policy(q), self.starts)
+        self.seconds += time.perf_counter() - start
         self.scores.append((step, score))
         if score >= self.best_score:
             self.best_score, self.best_q, self.best_step = score, self.snapshot(q), step
@@ -87,6 +90,7 @@ class Curve:
         self.successes: list[bool] = []
         self.start = self.last_t = self.last_print = time.perf_counter()
         self.last_step = 0
+        self.last_validation_s = 0.0
 
     def elapsed(self) -> float:
         """Seconds since the start."""
@@ -97,11 +101,26 @@ class Curve:
         self.returns.extend(returns)
         self.successes.extend(successes)
 
-    def point(self, steps: int, eps: float, alpha: float, greedy: float, force: bool) -> None:
-        """Add a curve point if one is due (or ``force``)."""
+    def point(
+        self,
+        steps: int,
+        eps: float,
+        rate: tuple[str, float],
+        greedy: float,
+        force: bool,
+        validation_s: float = 0.0,
+    ) -> None:
+        """Add a curve point if one is due (or ``force``).
+
+        ``rate`` is the learner's step size and its key (``train/alpha``, ``train/lr``);
+        ``validation_s`` the seconds spent in policy selection so far, which
+        ``perf/steps_per_s`` leaves out (it is the speed of training).
+        """
         if steps - self.last_step < self.cfg.log_every_steps and not force:
             return
         now = time.perf_counter()
+        training_s = now - self.last_t - (validation_s - self.last_validation_s)
+        self.last_validation_s = validation_s
         point = {
             "step": float(steps),
             "train/return": float(np.mean(self.returns)) if self.returns else 0.0,
@@ -109,8 +128,8 @@ class Curve:
             "train/episodes": float(len(self.returns)),
             "train/greedy_success_rate": greedy,
             "train/epsilon": eps,
-            "train/alpha": alpha,
-            "perf/steps_per_s": (steps - self.last_step) / max(now - self.last_t, 1e-9),
+            rate[0]: rate[1],
+            "perf/steps_per_s": (steps - self.last_step) / max(training_s, 1e-9),
         }
         self.history.append(point)
         self.returns, self.successes = [], []

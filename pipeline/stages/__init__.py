@@ -59,18 +59,27 @@ def tracked_stage(
 
     The tracking store is checked before ``run`` starts (by
     :func:`~pipeline.tracking.tracked_run`), so a dead server stops the stage before any
-    work; the run is tagged ``stage`` and named by :func:`run_name`. A stage of one agent
+    work; the run is tagged ``stage`` (and MLflow's source tags), named by :func:`run_name`
+    and described by its headline (:mod:`pipeline.stages.headlines`). A stage of one agent
     also logs that agent's model (:meth:`~pipeline.agents.base.Agent.log_model`).
     """
+    from pipeline.stages.headlines import headline
     from pipeline.tracking import tracked_run
 
+    tags = {
+        "stage": stage,
+        "mlflow.source.name": f"python -m pipeline.stages.{stage}",
+        "mlflow.source.type": "LOCAL",
+    }
+
     def tracked(cfg: DictConfig) -> Any:
-        with tracked_run(
-            cfg.tracking, cfg, tags={"stage": stage}, run_name=run_name(cfg, stage)
-        ) as tracker:
+        with tracked_run(cfg.tracking, cfg, tags=tags, run_name=run_name(cfg, stage)) as tracker:
             result = run(cfg)
             out = Path(cfg.out_dir)
-            tracker.log_outputs(out, metrics_file)
+            final = tracker.log_outputs(out, metrics_file)
+            line = headline(stage, final)
+            if line:
+                tracker.describe(line)
             agent = OmegaConf.select(cfg, "agent.name")  # stages of one agent
             if agent is not None:
                 from pipeline.agents import registry

@@ -120,13 +120,24 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         transfer_figure(matrix, list(cfg.study.arenas), targets(cfg), int(cfg.eval.episodes)),
     )
     save_json(out / "transfer.json", matrix)
+    save_json(out / "metrics.json", flat_metrics(matrix))
     return matrix
+
+
+def flat_metrics(matrix: dict[str, dict[str, dict[str, float]]]) -> dict[str, float]:
+    """``transfer/<agent>/<trained_in>/<evaluated_in>``: each cell as a metric."""
+    return {
+        f"transfer/{agent}/{trained}/{evaluated}": value
+        for agent, rows in matrix.items()
+        for trained, row in rows.items()
+        for evaluated, value in row.items()
+    }
 
 
 @hydra.main(config_path="../../conf", config_name="transfer", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    run_or_exit(tracked_stage(run, "transfer", metrics_file=None), cfg)
+    run_or_exit(tracked_stage(run, "transfer"), cfg)
 
 
 if __name__ == "__main__":

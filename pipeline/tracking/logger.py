@@ -23,7 +23,7 @@ def _finite(value: Any) -> float | None:
             x = float(value)
         except (TypeError, ValueError):
             return None
-        return x if math.isfinite(x) else None
+        return float(f"{x:.12g}") if math.isfinite(x) else None  # 0.020128, not ...0007
     return None
 
 
@@ -117,8 +117,10 @@ class RunLogger:
             raise FileNotFoundError(f"output directory {out_dir} not found: nothing to upload")
         self._client.log_artifacts(self.run_id, str(out_dir))
 
-    def log_outputs(self, out_dir: Path | str, metrics_file: str | None = "metrics.json") -> None:
-        """Log what a stage wrote to ``out_dir``.
+    def log_outputs(
+        self, out_dir: Path | str, metrics_file: str | None = "metrics.json"
+    ) -> dict[str, Any]:
+        """Log what a stage wrote to ``out_dir``; returns the final metrics (``{}``: none).
 
         The history from ``learning_curve.csv``, the final metrics from ``metrics_file``
         (flat JSON, at the history's last step; None: no such file) and every file as an
@@ -126,16 +128,22 @@ class RunLogger:
         trained one logs it with :meth:`log_pytorch_model`.
         """
         if not self.enabled:
-            return
+            return {}
         out = Path(out_dir)
         curve = out / "learning_curve.csv"
         if curve.is_file():
             with curve.open(newline="") as f:
                 self.log_history(list(csv.DictReader(f)))
         final = out / metrics_file if metrics_file else None
-        if final is not None and final.is_file():
-            self.log_metrics(json.loads(final.read_text()))
+        metrics = json.loads(final.read_text()) if final is not None and final.is_file() else {}
+        self.log_metrics(metrics)
         self.log_artifacts(out)
+        return metrics
+
+    def describe(self, text: str) -> None:
+        """The run's description (``mlflow.note.content``), shown in the MLflow runs table."""
+        if self.enabled:
+            self._client.set_tag(self.run_id, "mlflow.note.content", text)
 
     def log_pytorch_model(self, net: torch.nn.Module, name: str, input_example: Any) -> None:
         """Log ``net`` as the MLflow model ``name`` of this run (``mlflow.pytorch.log_model``).

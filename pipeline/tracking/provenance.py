@@ -59,8 +59,12 @@ def _base_tags(config: Mapping[str, Any], extra: Mapping[str, str]) -> dict[str,
         node = config.get(key)
         if isinstance(node, Mapping) and node.get("name") is not None:
             tags[key] = str(node["name"])
-    if config.get("seed") is not None:
-        tags["seed"] = str(config["seed"])
+    skill = config.get("skill")
+    if isinstance(skill, Mapping) and skill.get("name") is not None:
+        tags["skill"] = str(skill["name"])
+    for key in ("rule", "seed"):
+        if config.get(key) is not None:
+            tags[key] = str(config[key])
     if config.get("out_dir") is not None:
         tags["out_dir"] = os.path.abspath(str(config["out_dir"]))
     commit, dirty = git_commit()

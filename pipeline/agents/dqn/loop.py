@@ -196,7 +196,8 @@ def learn(
             state.last_select = state.frames
             state.greedy = selector.offer(net, state.frames)
         before = len(curve.history)
-        curve.point(state.frames, eps, cfg.optim.lr, state.greedy, force=last)
+        rate = ("train/lr", cfg.optim.lr)
+        curve.point(state.frames, eps, rate, state.greedy, last, selector.seconds)
         if len(curve.history) > before:
             curve.history[-1].update(
                 {"train/loss": state.loss, "train/grad_steps": float(state.grad_steps)}

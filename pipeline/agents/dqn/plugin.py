@@ -152,7 +152,8 @@ class DQNAgent:
         net, meta = load_q_net(out_dir)
         transform = ObsTransform.from_dict(meta["obs_transform"])
         raw = np.array([[2.0, 0.0] + [transform.sensor_range] * transform.n_sensors])
-        tracker.log_pytorch_model(net, MODEL_NAME, transform(raw))
+        name = f"{MODEL_NAME}-{out_dir.name}"  # the run's own name in MLflow's model list
+        tracker.log_pytorch_model(net, name, transform(raw))
 
 
 AGENT = DQNAgent()

@@ -177,7 +177,7 @@ def learn(
             last_select = steps
             greedy_success = selector.offer(q, steps)
             pool.after_validation()
-        curve.point(steps, eps, alpha, greedy_success, force=last)
+        curve.point(steps, eps, ("train/alpha", alpha), greedy_success, last, selector.seconds)
     result.history, result.steps, result.wall_s = curve.history, ticks * k, curve.elapsed()
     if selector.best_q is not None:
         result.q, result.selected_step = selector.best_q, selector.best_step
