@@ -176,3 +176,35 @@ def transfer_table(
         rows = [{"trained in": src, **by_source[src]} for src in arenas if src in by_source]
         parts.append(f"**{agent}**\n\n" + markdown_table(rows, ["trained in", *targets]))
     return "\n\n".join(parts)
+
+
+def index_html(markdown_text: str, folder: Path, title: str) -> str:
+    """``index.md`` as one self-contained HTML page: its PNG figures embedded as data URIs.
+
+    MLflow's artefact viewer shows HTML as a page (Markdown as plain text), and the page
+    opens anywhere without its folder.
+    """
+    import base64
+    import re
+
+    import markdown
+
+    body = markdown.markdown(markdown_text, extensions=["tables"])
+
+    def embed(match: re.Match[str]) -> str:
+        path = folder / match.group(1)
+        if not path.is_file():
+            return match.group(0)
+        data = base64.b64encode(path.read_bytes()).decode("ascii")
+        return f'src="data:image/png;base64,{data}"'
+
+    body = re.sub(r'src="([^":]+\.png)"', embed, body)
+    style = (
+        "body{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em}"
+        "img{max-width:100%}table{border-collapse:collapse}"
+        "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
+    )
+    return (
+        f'<!DOCTYPE html>\n<html><head><meta charset="utf-8"><title>{title}</title>'
+        f"<style>{style}</style></head>\n<body>\n{body}\n</body></html>\n"
+    )

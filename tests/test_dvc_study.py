@@ -74,6 +74,8 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
         "report",
     }
     index = (clone / "reports/index.md").read_text()
+    page = (clone / "reports/index.html").read_text()
+    assert "data:image/png;base64," in page and 'src="fig1_arenas.png"' not in page
     for figure in ("fig1_arenas", "fig2_trajectories", "fig3_skill_rf", "transfer", "agreement"):
         assert f"({figure}.png)" in index and (clone / f"reports/{figure}.png").is_file()
     summary = json.loads((clone / "reports/summary.json").read_text())

@@ -82,3 +82,19 @@ def test_transfer_refuses_policies_of_different_robots():
     same_robot({("qlearning", "a"): (None, meta), ("dqn", "a"): (None, dict(meta))})
     with pytest.raises(ValueError, match="dqn trained in b used another robot config"):
         same_robot({("qlearning", "a"): (None, meta), ("dqn", "b"): (None, other)})
+
+
+def test_index_html_is_one_page_with_its_tables_and_figures_embedded(tmp_path):
+    import base64
+
+    from pipeline.report import index_html
+
+    png = b"\x89PNG\r\n\x1a\n fake"
+    (tmp_path / "fig1.png").write_bytes(png)
+    table = "| a | b |\n|---|---|\n| 1 | 2 |"
+    text = f"# Study\n\n{table}\n\n![Fig. 1](fig1.png)\n\n![gone](missing.png)\n"
+    page = index_html(text, tmp_path, "urf-study")
+    assert page.startswith("<!DOCTYPE html>") and '<meta charset="utf-8">' in page
+    assert "<h1>Study</h1>" in page and "<td>1</td>" in page
+    assert f'src="data:image/png;base64,{base64.b64encode(png).decode()}"' in page
+    assert 'src="missing.png"' in page  # a figure that is not there stays a link

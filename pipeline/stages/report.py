@@ -1,7 +1,8 @@
 """The study's report: ``python -m pipeline.stages.report``.
 
 Reads the artefacts of the study (``conf/study.yaml``) and writes into ``out_dir``
-(``reports/``): ``index.md`` (the numbers and the figures, in the paper's order),
+(``reports/``): ``index.md`` (the numbers and the figures, in the paper's order; also as
+``index.html``, one page with the figures embedded, which MLflow's viewer shows as a page),
 ``fig1_arenas.png``, ``fig2_trajectories.png``, ``fig3_skill_rf.png``, ``learning_curves.png``,
 ``agreement.png`` (+ ``agreement.csv`` for ``dvc plots``), ``transfer.png`` and
 ``summary.json``. Runs no simulation; a missing artefact names the stage to run.
@@ -38,6 +39,7 @@ from pipeline.report import (
     arenas_figure,
     curves_figure,
     image_grid,
+    index_html,
     markdown_table,
     read_curve,
     read_json,
@@ -247,8 +249,10 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         save_figure(out / name, fig)
     summary.update(h2_summary)
     save_json(out / "summary.json", summary)
-    save_text(out / "index.md", index_md(cfg, data, h2_rows, verdict_md))
-    log.info("report of %s -> %s", s.name, out / "index.md")
+    text = index_md(cfg, data, h2_rows, verdict_md)
+    save_text(out / "index.md", text)
+    save_text(out / "index.html", index_html(text, out, s.name))
+    log.info("report of %s -> %s (and index.html)", s.name, out / "index.md")
     return summary
 
 
