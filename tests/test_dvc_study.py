@@ -144,6 +144,10 @@ def test_every_run_in_mlflow_says_what_it_found_and_where_it_belongs(clone, firs
     assert len(cells) == len(AGENTS) * len(ARENAS) * (len(ARENAS) + 1)  # + the open arena
     (report,) = by_stage["report"]
     assert report.data.tags["mlflow.note.content"].startswith("H2: ")
+    index = (clone / "reports/index.md").read_text()  # each table row names its run
+    assert "| MLflow run |" in index
+    seed0 = [r for r in by_stage["train"] if r.data.tags["seed"] == "0"]
+    assert all(f"`{r.info.run_id[:8]}`" in index for r in seed0)
 
 
 def test_a_second_repro_runs_nothing_and_the_status_is_clean(clone, first_repro):

@@ -10,6 +10,7 @@ Reads the artefacts of the study (``conf/study.yaml``) and writes into ``out_dir
 
 import logging
 import math
+import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -49,7 +50,7 @@ from pipeline.skills.figures import exit_figure, loss_figure
 from pipeline.skills.verdict import Thresholds
 from pipeline.stages import cli, run_or_exit, tracked_stage
 from pipeline.study import extract_dir, train_dir, transfer_dir, verify_dir
-from pipeline.tracking import git_commit
+from pipeline.tracking import git_commit, run_link, stage_runs
 
 log = logging.getLogger(__name__)
 
@@ -73,6 +74,7 @@ def gather(cfg: DictConfig) -> dict[str, Any]:
         "curves": {r: read_curve(train_dir(*r, s.seed, root) / "learning_curve.csv") for r in runs},
         "verify": {c: read_json(verify_dir(*c, s.seed, root) / "verify.json") for c in cases},
         "transfer": read_json(transfer_dir(root) / "transfer.json"),
+        "runs": {stage: stage_runs(cfg.tracking, stage) for stage in ("train", "verify")},
     }
 
 
@@ -116,12 +118,32 @@ def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
     return summary, text, figures
 
 
+#: The column of the MLflow run that wrote a row (present when tracking is on).
+RUN_LABEL = {"run": "MLflow run"}
+
+
+def mlflow_cell(cfg: DictConfig, data: dict[str, Any], stage: str, out_dir: Path) -> str:
+    """The MLflow run of ``stage`` that wrote ``out_dir``: a link (server) or its id; or ''."""
+    found = data["runs"][stage].get(os.path.abspath(out_dir))
+    return run_link(cfg.tracking, *found) if found else ""
+
+
 def index_md(
     cfg: DictConfig, data: dict[str, Any], h2_rows: list[dict[str, Any]], verdict_md: str
 ) -> str:
     """``reports/index.md``: the study's numbers and figures."""
     s = cfg.study
+    root = Path(cfg.artifacts)
     h1 = [{"arena": arena, "agent": agent, **m} for (arena, agent), m in data["train"].items()]
+    for row in h1:
+        where = train_dir(row["arena"], row["agent"], s.seed, root)
+        row["run"] = mlflow_cell(cfg, data, "train", where)
+    h2_rows = [  # copies: the caller's rows are also agreement.csv
+        {**row, "run": mlflow_cell(cfg, data, "verify", verify_dir(*case, s.seed, root))}
+        for row in h2_rows
+        for case in [(row["arena"], row["agent"], row["skill"])]
+    ]
+    run_column = ["run"] if data["runs"]["train"] or data["runs"]["verify"] else []
     episodes = ", ".join(sorted({f"{m['eval/episodes']:.0f}" for m in data["train"].values()}))
     commit, dirty = git_commit()
     provenance = f"{commit or 'unknown'}{' (uncommitted changes)' if dirty else ''}"
@@ -144,7 +166,7 @@ def index_md(
             f"Greedy policy of each agent, {episodes} random starts per arena (fixed evaluation "
             "seed, the same starts for every agent).",
             "",
-            markdown_table(h1, ["arena", "agent", *H1_COLUMNS]),
+            markdown_table(h1, ["arena", "agent", *H1_COLUMNS, *run_column], RUN_LABEL),
             "",
             "### Fig. 2: greedy trajectories (green: reached the light, red: did not)",
             "",
@@ -164,7 +186,7 @@ def index_md(
             "states are the skill observations (the predicate on the raw sensors), R' is the "
             "frozen network of pi_M and there is no exact model (n/a).",
             "",
-            markdown_table(h2_rows, H2_COLUMNS, H2_LABELS),
+            markdown_table(h2_rows, [*H2_COLUMNS, *run_column], {**H2_LABELS, **RUN_LABEL}),
             "",
             "![agreement](agreement.png)",
             "",

@@ -28,10 +28,12 @@ probe), :mod:`~pipeline.tracking.params` (config -> MLflow params),
 :mod:`~pipeline.tracking.provenance` (git commit, Hydra job, the tags of every run),
 :mod:`~pipeline.tracking.logger` (:class:`RunLogger`), :mod:`~pipeline.tracking.sweeps`
 (the sweep parent), :mod:`~pipeline.tracking.store` (the SQLite init lock) and
-:mod:`~pipeline.tracking.run` (:func:`tracked_run`).
+:mod:`~pipeline.tracking.run` (:func:`tracked_run`), :mod:`~pipeline.tracking.lookup` (the
+run that wrote an output directory, for the report's tables).
 """
 
 from pipeline.tracking.logger import RunLogger
+from pipeline.tracking.lookup import run_link, stage_runs
 from pipeline.tracking.params import (
     EXCLUDED_PARAMS,
     MAX_PARAM_VAL_LENGTH,
@@ -65,5 +67,7 @@ __all__ = [
     "flatten_config",
     "git_commit",
     "hydra_job",
+    "run_link",
+    "stage_runs",
     "tracked_run",
 ]

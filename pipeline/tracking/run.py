@@ -9,9 +9,10 @@ from contextlib import contextmanager
 from typing import Any
 
 from pipeline.tracking.logger import RunLogger
+from pipeline.tracking.lookup import store_uri
 from pipeline.tracking.params import MAX_TAG_VAL_LENGTH, _cut, _plain, flatten_config
 from pipeline.tracking.provenance import _base_tags
-from pipeline.tracking.settings import Settings, _limit_http_retries, _sqlite_path, check_tracking
+from pipeline.tracking.settings import Settings, _limit_http_retries, check_tracking
 from pipeline.tracking.store import _init_lock
 from pipeline.tracking.sweeps import _experiment_id, _parent_run, _settle_parent
 
@@ -53,7 +54,7 @@ def tracked_run(
         yield RunLogger()
         return
     check_tracking(tracking)
-    uri = f"sqlite:///{_sqlite_path(s.uri)}" if s.uri.startswith("sqlite:///") else s.uri
+    uri = store_uri(s)
     if not uri.startswith("sqlite:"):
         _limit_http_retries()
     from mlflow.entities import Param, RunStatus
