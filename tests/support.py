@@ -1,5 +1,14 @@
 """Helpers shared by the tests (``tests/`` is on ``sys.path``: ``pythonpath`` in pyproject)."""
 
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -80,3 +89,65 @@ def config_group(group: str, option: str) -> dict:
     """One composed config group as a plain dict (defaults lists resolved)."""
     cfg = compose_config(f"{group}={option}")
     return OmegaConf.to_container(cfg[group], resolve=True)
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def stop(proc: subprocess.Popen) -> None:
+    """Stop a process started with ``start_new_session=True`` and its whole group."""
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGTERM)
+        try:
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+@contextmanager
+def mlflow_servers(root: Path, *options: tuple[str, ...]) -> Iterator[list[int]]:
+    """Real ``mlflow server`` processes on free 127.0.0.1 ports, one per ``options`` tuple.
+
+    Server ``i`` keeps its runs in ``root/server<i>.db`` (copy a database there first to
+    serve it), its artefacts in ``root/artifacts<i>`` and its log in ``root/server<i>.log``;
+    it runs without MLflow's job runner (a dozen worker processes we do not use). They
+    start together; yields their ports once each answers ``/health``, and stops each one's
+    process group afterwards.
+    """
+    with ExitStack() as stack:
+        started = []
+        for i, extra in enumerate(options):
+            port = free_port()
+            log = stack.enter_context((root / f"server{i}.log").open("wb"))
+            command = [
+                sys.executable, "-m", "mlflow", "server",
+                "--backend-store-uri", f"sqlite:///{root / f'server{i}.db'}",
+                "--artifacts-destination", str(root / f"artifacts{i}"),
+                "--host", "127.0.0.1", "--port", str(port), "--workers", "1", *extra,
+            ]  # fmt: skip
+            proc = subprocess.Popen(
+                command,
+                cwd=root,
+                env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"},
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+            stack.callback(stop, proc)
+            started.append((proc, port, root / f"server{i}.log"))
+        deadline = time.monotonic() + 90
+        for proc, port, log_path in started:
+            while True:
+                assert proc.poll() is None, log_path.read_text()[-3000:]
+                assert time.monotonic() < deadline, "mlflow server did not answer in 90 s"
+                try:
+                    with urllib.request.urlopen(f"http://127.0.0.1:{port}/health", timeout=2):
+                        break
+                except OSError:
+                    time.sleep(0.25)
+        yield [port for _, port, _ in started]

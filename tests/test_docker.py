@@ -5,22 +5,17 @@ services and the pipeline share one token, nothing is published beyond 127.0.0.1
 pipeline's start-up check catches a tracking server that rejects its Host.
 """
 
-import os
 import re
 import shlex
 import shutil
-import signal
 import socket
 import subprocess
-import sys
-import time
 import urllib.request
-from contextlib import ExitStack, contextmanager
 from urllib.parse import urlsplit
 
 import pytest
 import yaml
-from support import compose_config
+from support import compose_config, mlflow_servers
 
 from pipeline.config import CONF_DIR
 from pipeline.tracking import check_tracking
@@ -153,71 +148,6 @@ def test_the_docs_say_what_the_compose_tests_check(compose):
     assert "RAY_AUTH_TOKEN" in section and "RAY_AUTH_MODE=token" in section
     assert f"`--allowed-hosts {allowed_hosts(compose)}`" in section
     assert "Invalid Host header" in section
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@contextmanager
-def mlflow_servers(root, *options):
-    """Real ``mlflow server`` processes on free 127.0.0.1 ports, one per ``options`` tuple,
-    started together; yields their ports. Each one's process group is stopped afterwards.
-    """
-    with ExitStack() as stack:
-        started = []
-        for i, extra in enumerate(options):
-            port = free_port()
-            log = stack.enter_context((root / f"server{i}.log").open("wb"))
-            proc = subprocess.Popen(
-                [
-                    sys.executable,
-                    "-m",
-                    "mlflow",
-                    "server",
-                    "--backend-store-uri",
-                    f"sqlite:///{root / f'server{i}.db'}",
-                    "--artifacts-destination",
-                    str(root / f"artifacts{i}"),
-                    "--host",
-                    "127.0.0.1",
-                    "--port",
-                    str(port),
-                    "--workers",
-                    "1",
-                    *extra,
-                ],
-                cwd=root,
-                env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"},
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                start_new_session=True,
-            )
-            stack.callback(stop, proc)
-            started.append((proc, port, root / f"server{i}.log"))
-        deadline = time.monotonic() + 90
-        for proc, port, log_path in started:
-            while True:
-                assert proc.poll() is None, log_path.read_text()[-3000:]
-                assert time.monotonic() < deadline, "mlflow server did not answer in 90 s"
-                try:
-                    with urllib.request.urlopen(f"http://127.0.0.1:{port}/health", timeout=2):
-                        break
-                except OSError:
-                    time.sleep(0.25)
-        yield [port for _, port, _ in started]
-
-
-def stop(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
 
 
 @pytest.fixture

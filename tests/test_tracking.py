@@ -4,18 +4,15 @@ import json
 import os
 import re
 import shutil
-import signal
-import socket
 import subprocess
 import sys
 import textwrap
 import time
-import urllib.request
 from pathlib import Path
 
 import pytest
 from omegaconf import OmegaConf
-from support import compose_config
+from support import compose_config, free_port, mlflow_servers
 
 from pipeline.config import load_group
 from pipeline.tracking import (
@@ -53,12 +50,6 @@ def client(uri):
     from mlflow.tracking import MlflowClient
 
     return MlflowClient(tracking_uri=uri)
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def project_config(*overrides):
@@ -380,59 +371,10 @@ def test_check_tracking_accepts_sqlite_and_off(tmp_path):
 
 @pytest.fixture
 def server(tmp_path, template_db):
-    """A real ``mlflow server`` on a free port; its process group is stopped afterwards.
-
-    Without the server's job runner (a dozen worker processes we do not use).
-    """
-    shutil.copy(template_db, tmp_path / "server.db")
-    port = free_port()
-    uri = f"http://127.0.0.1:{port}"
-    log = (tmp_path / "server.log").open("wb")
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "mlflow",
-            "server",
-            "--backend-store-uri",
-            f"sqlite:///{tmp_path / 'server.db'}",
-            "--artifacts-destination",
-            str(tmp_path / "server-artifacts"),
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(port),
-            "--workers",
-            "1",
-        ],
-        cwd=tmp_path,
-        env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"},
-        stdout=log,
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
-    try:
-        deadline = time.monotonic() + 90
-        while True:
-            assert proc.poll() is None, (tmp_path / "server.log").read_text()[-3000:]
-            assert time.monotonic() < deadline, "mlflow server did not answer /health in 90 s"
-            try:
-                with urllib.request.urlopen(f"{uri}/health", timeout=2) as r:
-                    if r.status == 200:
-                        break
-            except OSError:
-                time.sleep(0.5)
-        yield uri, tmp_path
-    finally:
-        with_group = os.getpgid(proc.pid) if proc.poll() is None else None
-        if with_group is not None:
-            os.killpg(with_group, signal.SIGTERM)
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                os.killpg(with_group, signal.SIGKILL)
-                proc.wait()
-        log.close()
+    """A real ``mlflow server`` on a free port (the template database); stopped afterwards."""
+    shutil.copy(template_db, tmp_path / "server0.db")
+    with mlflow_servers(tmp_path, ()) as (port,):
+        yield f"http://127.0.0.1:{port}", tmp_path
 
 
 @pytest.mark.slow
@@ -452,7 +394,7 @@ def test_real_server(server, out_dir):
     names = {a.path for a in c.list_artifacts(tracker.run_id)}
     assert {"q_table.npz", "metrics.json", ".hydra", CONFIG_ARTIFACT} <= names
     # the 1400 history points and 4 final metrics went in batches, not one request each
-    access = (root / "server.log").read_text()
+    access = (root / "server0.log").read_text()
     assert 2 <= access.count("POST /api/2.0/mlflow/runs/log-batch") <= 5
-    stored = list((root / "server-artifacts").rglob("q_table.npz"))
+    stored = list((root / "artifacts0").rglob("q_table.npz"))
     assert len(stored) == 1 and stored[0].read_bytes() == (out_dir / "q_table.npz").read_bytes()
