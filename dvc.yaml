@@ -13,7 +13,7 @@ stages:
       seed: ${seeds}
     cmd: >-
       python -m pipeline.stages.train arena=${item.arena} agent=${item.agent}
-      seed=${item.seed} experiment=${experiment}
+      seed=${item.seed} experiment=${experiment} tracking.sweep_id=study-${name}
       out_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
     deps:                    # the code of a stage that runs an agent (pipeline/agents: the plugins)
       - pipeline/stages/train.py
@@ -46,7 +46,7 @@ stages:
       seed: ${seeds}
     cmd: >-
       python -m pipeline.stages.extract arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} seed=${item.seed} experiment=${experiment}
+      skill=${item.skill} seed=${item.seed} experiment=${experiment} tracking.sweep_id=study-${name}
       train_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
       out_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
     deps:
@@ -80,7 +80,7 @@ stages:
       seed: ${seeds}
     cmd: >-
       python -m pipeline.stages.retrain arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} rule=${item.rule} seed=${item.seed} experiment=${experiment}
+      skill=${item.skill} rule=${item.rule} seed=${item.seed} experiment=${experiment} tracking.sweep_id=study-${name}
       extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
       out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${item.seed}
     deps:
@@ -114,7 +114,7 @@ stages:
       unit: ${units}             # a seed and its noise floor (pi_M of another seed)
     cmd: >-
       python -m pipeline.stages.verify arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} seed=${item.unit.seed} experiment=${experiment}
+      skill=${item.skill} seed=${item.unit.seed} experiment=${experiment} tracking.sweep_id=study-${name}
       train_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.unit.seed}
       extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
       retrain_dirs.paper=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${item.unit.seed}
@@ -149,7 +149,7 @@ stages:
       - artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
 
   transfer:                  # every policy of the study evaluated in every arena
-    cmd: python -m pipeline.stages.transfer experiment=${experiment}
+    cmd: python -m pipeline.stages.transfer experiment=${experiment} tracking.sweep_id=study-${name}
     deps:
       - pipeline/stages/transfer.py
       - pipeline/study.py
@@ -167,7 +167,7 @@ stages:
       - artifacts/transfer
 
   report:                    # reports/index.md: Fig. 1-3, tables, transfer matrix, H2 verdict
-    cmd: python -m pipeline.stages.report experiment=${experiment}
+    cmd: python -m pipeline.stages.report experiment=${experiment} tracking.sweep_id=study-${name}
     deps:
       - pipeline/stages/report.py
       - pipeline/report.py

@@ -119,6 +119,10 @@ def test_every_run_in_mlflow_says_what_it_found_and_where_it_belongs(clone, firs
     client = MlflowClient(f"sqlite:///{clone / 'mlflow.db'}")
     (exp,) = client.search_experiments(filter_string="name = 'urf-smoke'")
     runs = client.search_runs([exp.experiment_id], max_results=1000)
+    (parent,) = [r for r in runs if r.data.tags.get("is_parent") == "true"]  # the study's
+    assert parent.data.tags["sweep_id"] == "study-urf-study"
+    runs = [r for r in runs if r is not parent]
+    assert {r.data.tags["mlflow.parentRunId"] for r in runs} == {parent.info.run_id}
     by_stage = {}
     for r in runs:
         by_stage.setdefault(r.data.tags["stage"], []).append(r)
@@ -139,6 +143,11 @@ def test_every_run_in_mlflow_says_what_it_found_and_where_it_belongs(clone, firs
     assert {(r.data.tags["skill"], r.data.tags["rule"]) for r in by_stage["retrain"]} == {
         ("near_obstacle", rule) for rule in RULES
     }
+    ids = {s: {r.info.run_id for r in v} for s, v in by_stage.items()}
+    for r in by_stage["verify"]:  # each names the runs that wrote its inputs
+        assert r.data.tags["upstream.train_dir"] in ids["train"]
+        assert r.data.tags["upstream.extract_dir"] in ids["extract"]
+        assert {r.data.tags[f"upstream.retrain_dirs.{rule}"] for rule in RULES} <= ids["retrain"]
     (transfer,) = by_stage["transfer"]
     cells = {k for k in transfer.data.metrics if k.startswith("transfer/")}
     assert len(cells) == len(AGENTS) * len(ARENAS) * (len(ARENAS) + 1)  # + the open arena

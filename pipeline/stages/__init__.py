@@ -1,6 +1,7 @@
 """Hydra entry points, one per pipeline stage (``python -m pipeline.stages.<name>``)."""
 
 import logging
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -52,6 +53,31 @@ def run_name(cfg: DictConfig, stage: str) -> str:
     return "-".join(parts) + (f"-seed{cfg.seed}" if "seed" in cfg else "")
 
 
+#: Config keys naming a stage's input directories, and the stage that writes each.
+UPSTREAM = {"train_dir": "train", "extract_dir": "extract", "reference_train_dir": "train"}
+
+
+def upstream_tags(cfg: DictConfig) -> dict[str, str]:
+    """``upstream.<key>``: the MLflow run that wrote each input directory of the stage.
+
+    E.g. ``upstream.train_dir`` of an extract run is the id of the train run whose
+    ``out_dir`` it reads (``upstream.retrain_dirs.<rule>`` for verify); inputs no finished
+    run wrote get no tag.
+    """
+    from pipeline.tracking import stage_runs
+
+    wanted = [(key, stage, OmegaConf.select(cfg, key)) for key, stage in UPSTREAM.items()]
+    retrain = OmegaConf.select(cfg, "retrain_dirs") or {}
+    wanted += [(f"retrain_dirs.{rule}", "retrain", path) for rule, path in retrain.items()]
+    wanted = [(key, stage, path) for key, stage, path in wanted if path]
+    runs = {stage: stage_runs(cfg.tracking, stage) for stage in {s for _, s, _ in wanted}}
+    return {
+        f"upstream.{key}": found[1]
+        for key, stage, path in wanted
+        if (found := runs[stage].get(os.path.abspath(str(path))))
+    }
+
+
 def tracked_stage(
     run: Callable[[DictConfig], T], stage: str, metrics_file: str | None = "metrics.json"
 ) -> Callable[[DictConfig], T]:
@@ -60,7 +86,8 @@ def tracked_stage(
     The tracking store is checked before ``run`` starts (by
     :func:`~pipeline.tracking.tracked_run`), so a dead server stops the stage before any
     work; the run is tagged ``stage`` (and MLflow's source tags), named by :func:`run_name`
-    and described by its headline (:mod:`pipeline.stages.headlines`). A stage of one agent
+    and described by its headline (:mod:`pipeline.stages.headlines`); it names the runs
+    that wrote its inputs (:func:`upstream_tags`). A stage of one agent
     also logs that agent's model (:meth:`~pipeline.agents.base.Agent.log_model`).
     """
     from pipeline.stages.headlines import headline
@@ -74,6 +101,7 @@ def tracked_stage(
 
     def tracked(cfg: DictConfig) -> Any:
         with tracked_run(cfg.tracking, cfg, tags=tags, run_name=run_name(cfg, stage)) as tracker:
+            tracker.set_tags(upstream_tags(cfg) if tracker.enabled else {})
             result = run(cfg)
             out = Path(cfg.out_dir)
             final = tracker.log_outputs(out, metrics_file)

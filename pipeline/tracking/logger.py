@@ -140,6 +140,13 @@ class RunLogger:
         self.log_artifacts(out)
         return metrics
 
+    def set_tags(self, tags: Mapping[str, str]) -> None:
+        """Add tags to the run."""
+        if self.enabled:
+            from mlflow.entities import RunTag
+
+            self._client.log_batch(self.run_id, tags=[RunTag(k, v) for k, v in tags.items()])
+
     def describe(self, text: str) -> None:
         """The run's description (``mlflow.note.content``), shown in the MLflow runs table."""
         if self.enabled:
