@@ -165,6 +165,11 @@ def save_q_net(path: Path, net: MLP, meta: Mapping[str, Any]) -> None:
 def load_q_net(train_dir: str | Path) -> tuple[MLP, dict[str, Any]]:
     """The network of a DQN training run and its meta record.
 
+    Torch then runs on the intra-op threads the run trained with (``agent.torch_threads``,
+    1 by default) in every stage that loads it: with torch's default of one thread per core,
+    a tiny net's forward pass spins when the cores are shared (measured: 6 ms per linear
+    layer on this 2-core machine under load, a DQN verify stage 4 min instead of 15 s).
+
     Raises:
         FileNotFoundError: if ``train_dir`` holds no ``q_net.pt``.
 
@@ -183,6 +188,7 @@ def load_q_net(train_dir: str | Path) -> tuple[MLP, dict[str, Any]]:
     except (*CORRUPT, pickle.UnpicklingError, TypeError) as e:
         raise corrupt(path, e) from None
     net.eval()
+    torch.set_num_threads(int(meta.get("agent", {}).get("torch_threads", 1)))
     return net, meta
 
 
