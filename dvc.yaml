@@ -207,22 +207,34 @@ metrics:
   - artifacts/verify/wall_hole-dqn-near_obstacle-seed0/verify.json
   - artifacts/verify/corridor-dqn-near_obstacle-seed0/verify.json
 
-# `dvc plots show` -> dvc_plots/index.html
+# `dvc plots show` -> dvc_plots/index.html, offline (the page and the templates: .dvc/plots/).
+# The learning curves: one plot per agent (its own step axis), a colour per run.
 plots:
-  - learning_curves:
-      title: Training success rate (the study's runs)
+  - learning_curves_qlearning:
+      title: "Tabular Q-learning: training success rate (seed 0)"
+      template: learning_curves
       x: step
+      x_label: robot-steps
+      y_label: success rate of the training episodes
       y:
         artifacts/train/obstacles-qlearning-seed0/learning_curve.csv: train/success_rate
         artifacts/train/wall_hole-qlearning-seed0/learning_curve.csv: train/success_rate
         artifacts/train/corridor-qlearning-seed0/learning_curve.csv: train/success_rate
+  - learning_curves_dqn:
+      title: "DQN: training success rate (seed 0)"
+      template: learning_curves
+      x: step
+      x_label: robot-steps
+      y_label: success rate of the training episodes
+      y:
         artifacts/train/obstacles-dqn-seed0/learning_curve.csv: train/success_rate
         artifacts/train/wall_hole-dqn-seed0/learning_curve.csv: train/success_rate
         artifacts/train/corridor-dqn-seed0/learning_curve.csv: train/success_rate
   - agreement:
       title: "Hypothesis 2: learned agreement of pi_M' with pi_M (visited skill states)"
-      template: bar_horizontal
+      template: agreement        # .dvc/plots/agreement.json: labels in full
       x: agreement_visited
+      x_label: fraction of pi_M's skill visits where pi_M' takes pi_M's action
       y:
         reports/agreement.csv: case
   - reports/fig1_arenas.png

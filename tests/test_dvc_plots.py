@@ -8,9 +8,11 @@ hand-made files at the paths those plots read.
 import csv
 import importlib.util
 import os
+import re
 import shutil
 import subprocess
 import sys
+from html import unescape
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -19,6 +21,7 @@ import pytest
 import yaml
 
 from pipeline.config import CONF_DIR
+from pipeline.study import train_dir
 
 REPO = CONF_DIR.parent
 PLOTS_DIR = REPO / ".dvc/plots"
@@ -31,6 +34,11 @@ def run(cwd: Path, *args: str, timeout: float = 120) -> str:
     done = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     assert done.returncode == 0, f"{' '.join(args)} failed:\n{done.stdout}\n{done.stderr}"
     return done.stdout
+
+
+def project_plots() -> list:
+    """The ``plots:`` of the project's dvc.yaml."""
+    return yaml.safe_load((REPO / "dvc.yaml").read_text())["plots"]
 
 
 def plot_files(plots: list) -> tuple[set[str], set[str]]:
@@ -61,8 +69,10 @@ def write_agreement(path: Path) -> None:
     with path.open("w", newline="") as f:
         out = csv.writer(f)
         out.writerow(["case", "agreement_visited", "exact_agreement_visited"])
-        out.writerow(["obstacles/qlearning/near_obstacle/paper", 0.7, 0.97])
-        out.writerow(["obstacles/dqn/near_obstacle/paper", 0.68, "nan"])
+        for arena in ("obstacles", "wall_hole", "corridor"):
+            for agent, exact in (("qlearning", 0.97), ("dqn", "nan")):
+                for rule in ("paper", "exit_value"):
+                    out.writerow([f"{arena}/{agent}/near_obstacle/{rule}", 0.7, exact])
 
 
 def write_image(path: Path) -> None:
@@ -79,7 +89,7 @@ def plots_repo(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("plots")
     shutil.copytree(PLOTS_DIR, root / ".dvc/plots")
     shutil.copy2(REPO / ".dvc/config", root / ".dvc/config")
-    plots = yaml.safe_load((REPO / "dvc.yaml").read_text())["plots"]
+    plots = project_plots()
     (root / "dvc.yaml").write_text(yaml.safe_dump({"plots": plots}, sort_keys=False))
     data, images = plot_files(plots)
     for name in data:
@@ -132,8 +142,7 @@ def parse(path: Path) -> Scripts:
 
 
 def vega_plot_count() -> int:
-    plots = yaml.safe_load((REPO / "dvc.yaml").read_text())["plots"]
-    return sum(not isinstance(entry, str) for entry in plots)
+    return sum(not isinstance(entry, str) for entry in project_plots())
 
 
 def test_plots_show_uses_the_projects_page_and_loads_nothing_from_a_network(page):
@@ -151,28 +160,102 @@ def test_every_vega_plot_of_dvc_yaml_is_on_the_page(page):
     assert page.read_text(encoding="utf-8").count("vegaEmbed('#") == vega_plot_count()
 
 
+def test_the_learning_curves_are_one_plot_per_agent_over_that_agents_runs():
+    study = yaml.safe_load((CONF_DIR / "study.yaml").read_text())
+    plots = {
+        name: definition
+        for entry in project_plots()
+        if not isinstance(entry, str)
+        for name, definition in entry.items()
+    }
+    for agent in study["agents"]:
+        curves = plots[f"learning_curves_{agent}"]
+        runs = [train_dir(arena, agent, study["seed"]) for arena in study["arenas"]]
+        assert curves["y"] == {
+            f"{run.as_posix()}/learning_curve.csv": "train/success_rate" for run in runs
+        }
+        assert curves["template"] == "learning_curves"  # a colour per run: .dvc/plots/
+
+
+def plot_dom(dom: str, plot: str) -> str:
+    """The part of a dumped DOM inside the ``<div>`` of one plot (dvc names it by its id)."""
+    start = dom.index(f'<div id="{plot}"')
+    end = dom.find('<div id="', start + 1)
+    return dom[start : end if end > 0 else len(dom)]
+
+
+def line_colours(svg: str) -> dict[str, list[str]]:
+    """Run (from each line's aria-label) -> the stroke colours of its lines in an SVG."""
+    colours: dict[str, list[str]] = {}
+    for path in re.findall(r'<path [^>]*aria-roledescription="line mark"[^>]*>', svg):
+        run = re.search(r"run: ([^;\"]+)", path).group(1)
+        colours.setdefault(run, []).append(re.search(r'stroke="([^"]+)"', path).group(1))
+    return colours
+
+
+def svg_texts(dom: str) -> list[str]:
+    """The text of every SVG ``<text>`` of a dumped DOM (legends, axes, titles)."""
+    return [unescape(t) for t in re.findall(r"<text[^>]*>([^<]*)</text>", dom)]
+
+
 def browser() -> str | None:
     """A headless Chromium on PATH, if any."""
     return next(filter(None, map(shutil.which, ("chromium", "chromium-headless-shell"))), None)
 
 
-@pytest.mark.skipif(browser() is None, reason="no chromium / chromium-headless-shell on PATH")
-def test_a_browser_without_network_draws_every_vega_plot(page, tmp_path):
-    dom = run(
+needs_browser = pytest.mark.skipif(
+    browser() is None, reason="no chromium / chromium-headless-shell on PATH"
+)
+
+
+def draw(page: Path, tmp: Path) -> str:
+    """The DOM of ``page`` after headless Chromium, with every request failing, ran it."""
+    return run(
         page.parent,
         browser(),
         "--headless",
         "--no-sandbox",
         "--disable-gpu",
-        f"--user-data-dir={tmp_path / 'profile'}",
+        f"--user-data-dir={tmp / 'profile'}",
         "--proxy-server=127.0.0.1:9",  # every network request fails
         "--virtual-time-budget=10000",
         "--dump-dom",
         page.as_uri(),
         timeout=120,
     )
-    assert dom.count('class="marks"') == vega_plot_count()  # one vega canvas per plot
-    assert 'class="plot-error">A plot failed' not in dom
+
+
+@pytest.fixture(scope="module")
+def drawn(page, tmp_path_factory) -> str:
+    """The page's DOM once a browser without network has drawn it."""
+    return draw(page, tmp_path_factory.mktemp("browser"))
+
+
+@needs_browser
+def test_a_browser_without_network_draws_every_vega_plot(drawn):
+    assert drawn.count('class="marks"') == vega_plot_count()  # an svg or canvas per plot
+    assert 'class="plot-error">A plot failed' not in drawn
+
+
+@needs_browser
+def test_each_run_and_case_is_named_in_full_in_the_drawn_plots(plots_repo, drawn):
+    texts = svg_texts(drawn)
+    assert not [t for t in texts if "…" in t], "a label was cut off"
+    curves = [name for name in plot_files(project_plots())[0] if name.endswith("curve.csv")]
+    assert {Path(name).parent.name for name in curves} <= set(texts)  # legends: the runs
+    with (plots_repo / "reports/agreement.csv").open() as f:
+        assert {row["case"] for row in csv.DictReader(f)} <= set(texts)
+
+
+@needs_browser
+def test_the_learning_curves_draw_each_run_of_the_agent_as_one_line_in_its_own_colour(drawn):
+    study = yaml.safe_load((CONF_DIR / "study.yaml").read_text())
+    for agent in study["agents"]:
+        colours = line_colours(plot_dom(drawn, f"learning_curves_{agent}"))
+        runs = {train_dir(arena, agent, study["seed"]).name for arena in study["arenas"]}
+        assert set(colours) == runs
+        assert all(len(lines) == 1 for lines in colours.values())
+        assert len({lines[0] for lines in colours.values()}) == len(runs)
 
 
 def load_builder():
