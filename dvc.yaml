@@ -185,6 +185,7 @@ stages:
     params:
       - conf/report.yaml:
       - conf/verify.yaml:       # its verdict block: the thresholds
+      - conf/extract.yaml:      # its figure block: Fig. 3 draws figure.max_dots exits a panel
       - conf/study.yaml:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:

@@ -17,8 +17,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pipeline.arena.layout import Layout  # noqa: E402
-from pipeline.io import load_json  # noqa: E402
+from pipeline.io import load_json, load_npz  # noqa: E402
 from pipeline.plots import draw_layout, plot_success  # noqa: E402
+from pipeline.skills.figures import RULE_TITLES  # noqa: E402
+
+#: The widest a report figure is drawn, in inches: 1,344 px at the 120 dpi of
+#: :func:`pipeline.io.save_figure`, so a page or screen 1,400 px wide shows it whole.
+MAX_WIDTH_IN = 11.2
 
 
 def read_json(path: Path) -> dict[str, Any]:
@@ -34,9 +39,27 @@ def read_curve(path: Path) -> list[dict[str, float]]:
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
+def read_exits(path: Path, rules: Sequence[str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The exits of M' in an extract stage's ``skill_rf.npz``: ``(xy, {rule: reward})``."""
+    _, arrays = load_npz(path)
+    return arrays["exit_pose_next"][:, :2], {rule: arrays[f"exit_reward_{rule}"] for rule in rules}
+
+
+def panel_width(count: int, widest: float, besides: float = 0.0) -> float:
+    """The width (in) of each of ``count`` panels side by side.
+
+    ``widest``, or less, so that the panels and ``besides`` inches of other things (labels,
+    colour bars) fit in :data:`MAX_WIDTH_IN`.
+    """
+    return min(widest, (MAX_WIDTH_IN - besides) / count)
+
+
 def arenas_figure(layouts: Sequence[Layout], k_min: float) -> plt.Figure:
     """Fig. 1: the arenas side by side (start region dashed green, light gold)."""
-    fig, axes = plt.subplots(1, len(layouts), figsize=(3.6 * len(layouts), 3.8), squeeze=False)
+    width = panel_width(len(layouts), 3.6)
+    fig, axes = plt.subplots(
+        1, len(layouts), figsize=(width * len(layouts), width + 0.2), squeeze=False
+    )
     for ax, layout in zip(axes[0], layouts, strict=True):
         draw_layout(ax, layout, k_min)
         ax.set_title(layout.name, fontsize=10)
@@ -46,14 +69,18 @@ def arenas_figure(layouts: Sequence[Layout], k_min: float) -> plt.Figure:
 def image_grid(
     images: Mapping[tuple[str, str], Path], rows: Sequence[str], cols: Sequence[str], title: str
 ) -> plt.Figure:
-    """PNG figures of the stages tiled rows x cols (``images[(row, col)]``; missing: a note)."""
+    """PNG figures of the stages tiled rows x cols (``images[(row, col)]``; missing: a note).
+
+    A tile is 3.8 in high, or narrower than that so that the figure fits in
+    :data:`MAX_WIDTH_IN`.
+    """
     pictures = {key: mpimg.imread(path) for key, path in images.items() if path.is_file()}
     height, width = next(iter(pictures.values())).shape[:2] if pictures else (1, 1)
-    cell = 3.8
+    cell = panel_width(len(cols), 3.8 * width / height, besides=0.3)  # the row labels
     fig, axes = plt.subplots(
         len(rows),
         len(cols),
-        figsize=(cell * width / height * len(cols), cell * len(rows) + 0.4),
+        figsize=(cell * len(cols), cell * height / width * len(rows) + 0.4),
         squeeze=False,
     )
     for (i, row), (j, col) in ((r, c) for r in enumerate(rows) for c in enumerate(cols)):
@@ -70,13 +97,88 @@ def image_grid(
     return fig
 
 
+def subsample(count: int, most: int, seed: int) -> np.ndarray:
+    """Sorted indices of at most ``most`` of ``count`` items (seeded, uniform)."""
+    if count <= most:
+        return np.arange(count)
+    return np.sort(np.random.default_rng(seed).choice(count, most, replace=False))
+
+
+def skill_rf_grid(
+    layouts: Mapping[str, Layout],
+    k_min: float,
+    exits: Mapping[tuple[str, str], tuple[np.ndarray, Mapping[str, np.ndarray]]],
+    max_dots: int,
+    seed: int = 0,
+) -> plt.Figure:
+    """Fig. 3: a dot where the robot left the skill, coloured by the reward R' pays there.
+
+    Args:
+        layouts: Arena name -> layout, one column each, in this order.
+        k_min: Radius of the light's disc.
+        exits: ``(case, arena)`` -> ``(xy, {rule: reward})`` of the exits the extract stage
+            observed (:func:`read_exits`). A case (``"dqn / near_obstacle"``) has a row per
+            rule; its rules share one colour scale per arena (lighter = higher).
+        max_dots: At most this many exits are drawn per panel (a seeded subsample).
+        seed: Seed of the subsample.
+
+    """
+    cases = list(dict.fromkeys(case for case, _ in exits))
+    rules = list(next(iter(exits.values()))[1])
+    n_rows = len(cases) * len(rules)
+    side = panel_width(len(layouts), 3.0, besides=0.7 * len(layouts) + 0.5)  # bars, labels
+    fig, axes = plt.subplots(
+        n_rows,
+        len(layouts),
+        figsize=(len(layouts) * (side + 0.7) + 0.5, n_rows * (side + 0.3) + 0.5),
+        squeeze=False,
+        layout="constrained",
+    )
+    for j, (arena, layout) in enumerate(layouts.items()):
+        for c, case in enumerate(cases):
+            column = axes[c * len(rules) : (c + 1) * len(rules), j]
+            for ax in column:
+                draw_layout(ax, layout, k_min)
+            if (case, arena) in exits:
+                draw_exits(fig, column, exits[(case, arena)], max_dots, seed)
+            column[0].set_title(arena, fontsize=10)
+    for i, (case, rule) in enumerate((case, rule) for case in cases for rule in rules):
+        axes[i][0].set_ylabel(f"{case}\n{RULE_TITLES.get(rule, rule)}", fontsize=9)
+    fig.suptitle("Fig. 3: skill RF at the exits of M' (lighter = higher reward)", fontsize=11)
+    return fig
+
+
+def draw_exits(
+    fig: plt.Figure,
+    column: Sequence[plt.Axes],
+    exits: tuple[np.ndarray, Mapping[str, np.ndarray]],
+    max_dots: int,
+    seed: int,
+) -> None:
+    """One case's exits in one arena: a panel per rule, one shared colour bar."""
+    xy, rewards = exits
+    keep = subsample(len(xy), max_dots, seed)
+    values = np.concatenate([np.asarray(v)[keep] for v in rewards.values()])
+    lo, hi = np.percentile(values, [1, 99]) if values.size else (0.0, 1.0)
+    for ax, value in zip(column, rewards.values(), strict=True):
+        dots = ax.scatter(
+            xy[keep, 0], xy[keep, 1], c=np.asarray(value)[keep], cmap="viridis", vmin=lo,
+            vmax=max(hi, lo + 1e-9), s=5, linewidths=0, zorder=3,
+        )  # fmt: skip
+    column[-1].set_xlabel(f"{len(keep)} of {len(xy)} exits drawn", fontsize=8)
+    bar = fig.colorbar(dots, ax=list(column), shrink=0.9, aspect=40, pad=0.02)
+    bar.set_label("R' paid on leaving the skill", fontsize=8)
+    bar.ax.tick_params(labelsize=8)
+
+
 def curves_figure(
     curves: Mapping[tuple[str, str], Sequence[Mapping[str, float]]],
     arenas: Sequence[str],
     agents: Sequence[str],
 ) -> plt.Figure:
     """Learning curves: one panel per arena, training and greedy success of every agent."""
-    fig, axes = plt.subplots(1, len(arenas), figsize=(4.2 * len(arenas), 3.2), squeeze=False)
+    width = panel_width(len(arenas), 4.2)
+    fig, axes = plt.subplots(1, len(arenas), figsize=(width * len(arenas), 3.2), squeeze=False)
     for ax, arena in zip(axes[0], arenas, strict=True):
         for n, agent in enumerate(agents):
             rows = curves.get((arena, agent), [])
@@ -122,7 +224,7 @@ def agreement_rows(
 
 def agreement_figure(rows: Sequence[Mapping[str, Any]]) -> plt.Figure:
     """Grouped bars per arena/agent/skill/rule: agreements and composite success."""
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.3 * len(rows)), 3.6))
+    fig, ax = plt.subplots(figsize=(min(MAX_WIDTH_IN, max(6.0, 1.3 * len(rows))), 3.6))
     width = 0.8 / len(AGREEMENT_BARS)
     x = np.arange(len(rows))
     for n, (column, (label, _)) in enumerate(AGREEMENT_BARS.items()):

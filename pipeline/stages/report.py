@@ -43,7 +43,9 @@ from pipeline.report import (
     index_html,
     markdown_table,
     read_curve,
+    read_exits,
     read_json,
+    skill_rf_grid,
     transfer_table,
 )
 from pipeline.skills.figures import exit_figure, loss_figure
@@ -73,6 +75,9 @@ def gather(cfg: DictConfig) -> dict[str, Any]:
         "train": {r: read_json(train_dir(*r, s.seed, root) / "metrics.json") for r in runs},
         "curves": {r: read_curve(train_dir(*r, s.seed, root) / "learning_curve.csv") for r in runs},
         "verify": {c: read_json(verify_dir(*c, s.seed, root) / "verify.json") for c in cases},
+        "exits": {
+            c: read_exits(extract_dir(*c, s.seed, root) / "skill_rf.npz", RULE_NAMES) for c in cases
+        },
         "transfer": read_json(transfer_dir(root) / "transfer.json"),
         "runs": {stage: stage_runs(cfg.tracking, stage) for stage in ("train", "verify")},
     }
@@ -126,6 +131,13 @@ def mlflow_cell(cfg: DictConfig, data: dict[str, Any], stage: str, out_dir: Path
     """The MLflow run of ``stage`` that wrote ``out_dir``: a link (server) or its id; or ''."""
     found = data["runs"][stage].get(os.path.abspath(out_dir))
     return run_link(cfg.tracking, *found) if found else ""
+
+
+def fig3_max_dots() -> int:
+    """Exits drawn per panel of Fig. 3 at most: as in ``skill_rf.png``, from conf/extract.yaml."""
+    from omegaconf import OmegaConf
+
+    return int(OmegaConf.load(CONF_DIR / "extract.yaml").figure.max_dots)
 
 
 def index_md(
@@ -236,17 +248,16 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         out / "fig2_trajectories.png",
         image_grid(trajectories, list(s.agents), list(s.arenas), "Fig. 2: greedy trajectories"),
     )
-    skill_rfs = {
-        (f"{agent} / {skill}", arena): extract_dir(arena, agent, skill, s.seed, root)
-        / "skill_rf.png"
-        for arena in s.arenas
+    exits = {
+        (f"{agent} / {skill}", arena): data["exits"][(arena, agent, skill)]
         for agent in s.skill_agents
         for skill in s.skills
+        for arena in s.arenas
     }
-    rows = [f"{agent} / {skill}" for agent in s.skill_agents for skill in s.skills]
+    by_name = {layout.name: layout for layout in layouts}
     save_figure(
         out / "fig3_skill_rf.png",
-        image_grid(skill_rfs, rows, list(s.arenas), "Fig. 3: skill RF at the exits of M'"),
+        skill_rf_grid(by_name, float(cfg.rf.k_min), exits, fig3_max_dots(), int(s.seed)),
     )
     save_figure(
         out / "learning_curves.png", curves_figure(data["curves"], list(s.arenas), list(s.agents))
