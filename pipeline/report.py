@@ -222,13 +222,41 @@ def agreement_rows(
     return rows
 
 
+def mark_missing(ax: plt.Axes, xs: Sequence[float], values: Sequence[float], color: Any) -> None:
+    """``n/a`` upright where a bar has no value (NaN), so that its gap does not read as 0."""
+    for x, value in zip(xs, values, strict=True):
+        if np.isnan(value):
+            ax.text(
+                x, 0.02, "n/a", rotation=90, ha="center", va="bottom", fontsize=8,
+                fontweight="bold", color=color,
+            )  # fmt: skip
+
+
+def case_labels(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], str]:
+    """Tick labels of the cases, a line per part, and the states they are compared on.
+
+    A skill that every case shares goes into the second (``"near_obstacle states"``)
+    instead of under every case.
+    """
+    skills = sorted({r["skill"] for r in rows})
+    if len(skills) > 1:
+        return [r["case"].replace("/", "\n") for r in rows], "skill states"
+    labels = ["\n".join((r["arena"], r["agent"], r["rule"])) for r in rows]
+    return labels, f"{skills[0]} states"
+
+
 def agreement_figure(rows: Sequence[Mapping[str, Any]]) -> plt.Figure:
-    """Grouped bars per arena/agent/skill/rule: agreements and composite success."""
+    """Grouped bars per arena/agent/skill/rule: agreements and composite success.
+
+    A figure a case has no value of (a DQN has no exact model) is marked ``n/a``.
+    """
     fig, ax = plt.subplots(figsize=(min(MAX_WIDTH_IN, max(6.0, 1.3 * len(rows))), 3.6))
     width = 0.8 / len(AGREEMENT_BARS)
     x = np.arange(len(rows))
     for n, (column, (label, _)) in enumerate(AGREEMENT_BARS.items()):
-        ax.bar(x + (n - 1.5) * width, [r[column] for r in rows], width, label=label)
+        values = [r[column] for r in rows]
+        bars = ax.bar(x + (n - 1.5) * width, values, width, label=label)
+        mark_missing(ax, x + (n - 1.5) * width, values, bars.patches[0].get_facecolor())
     ax.plot(
         x + 1.5 * width,
         [r["pi_m_success"] for r in rows],
@@ -238,10 +266,11 @@ def agreement_figure(rows: Sequence[Mapping[str, Any]]) -> plt.Figure:
         label="pi_M success",
     )
     ax.axhline(0.95, color="black", lw=0.8, ls=":", label="0.95")
-    ax.set_xticks(x, [r["case"].replace("/", "\n") for r in rows], fontsize=7)
+    labels, where = case_labels(rows)
+    ax.set_xticks(x, labels, fontsize=7)
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("fraction")
-    ax.set_title("Hypothesis 2: pi_M' vs pi_M on the skill states", fontsize=10)
+    ax.set_title(f"Hypothesis 2: pi_M' vs pi_M on the {where}", fontsize=10)
     ax.legend(fontsize=7, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.25))
     return fig
 

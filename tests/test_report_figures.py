@@ -1,9 +1,10 @@
-"""The report's figures as a reader sees them: whole on a page 1,400 px wide.
+"""The report's figures as a reader sees them: whole on a page 1,400 px wide, gaps named.
 
 Every figure is drawn from small hand-made inputs of the study's shape (and of a wider
 study, every arena of ``conf/arena``) and saved as the report stage saves it.
 """
 
+import math
 import struct
 from pathlib import Path
 
@@ -123,4 +124,27 @@ def test_fig3_has_a_row_per_case_and_rule_a_column_per_arena_and_a_colour_bar_pe
         f"{agent} / near_obstacle" for agent in AGENTS for _ in RULE_NAMES
     ]
     assert {ax.get_xlabel() for ax in panels if ax.get_xlabel()} == {"100 of 400 exits drawn"}
+    plt.close(fig)
+
+
+def test_a_bar_without_a_value_is_marked_n_a_instead_of_reading_as_zero():
+    rows = agreement_rows(verify_metrics(["obstacles"]), RULE_NAMES)
+    assert [math.isnan(r["exact_agreement_visited"]) for r in rows] == [False, False, True, True]
+    fig = agreement_figure(rows)
+    (ax,) = fig.axes
+    marks = [t for t in ax.texts if t.get_text() == "n/a"]
+    assert len(marks) == 2  # the DQN's exact model, under both rules
+    assert sorted(round(t.get_position()[0]) for t in marks) == [2, 3]  # rows 2 and 3
+    plt.close(fig)
+
+
+def test_a_skill_every_case_shares_is_named_once_in_the_title_not_under_each_case():
+    rows = agreement_rows(verify_metrics(["obstacles"]), RULE_NAMES)
+    fig = agreement_figure(rows)
+    (ax,) = fig.axes
+    assert ax.get_title() == "Hypothesis 2: pi_M' vs pi_M on the near_obstacle states"
+    assert [t.get_text() for t in ax.get_xticklabels()][:2] == [
+        "obstacles\nqlearning\npaper",
+        "obstacles\nqlearning\nexit_value",
+    ]
     plt.close(fig)
