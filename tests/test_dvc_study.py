@@ -199,4 +199,7 @@ def test_metrics_and_plots_show_the_study(clone, first_repro, tmp_path):
     )
     assert "h1/obstacles/qlearning/success_rate" in json.dumps(files["reports/summary.json"])
     dvc(clone, "plots", "show", "-o", str(tmp_path / "plots"))
-    assert (tmp_path / "plots/index.html").stat().st_size > 1000
+    page = (tmp_path / "plots/index.html").read_text(encoding="utf-8")
+    assert "<script src=" not in page  # the project's page: vega inline, works offline
+    for plot in (*(f"learning_curves_{agent}" for agent in AGENTS), "agreement"):
+        assert f"vegaEmbed('#{plot}'" in page
