@@ -129,18 +129,24 @@ class EvalSchema:
 
 
 @dataclass
-class ConfigSchema:
-    """The primary config, ``conf/config.yaml``."""
+class UnitSchema:
+    """What the stages of one unit share: an arena, an agent, a seed, an output directory."""
 
     arena: ArenaSchema = MISSING
-    agent: Any = MISSING  # validated by the agent's own schema (agent/<name>_schema)
+    agent: Any = MISSING  # validated by the agent's own schema (agent_<name>_schema)
     robot: RobotSchema = MISSING
     rf: RFSchema = MISSING
-    parallel: ParallelSchema = MISSING
     tracking: TrackingSchema = MISSING
     eval: EvalSchema = field(default_factory=EvalSchema)
     seed: int = 0
     out_dir: str = MISSING
+
+
+@dataclass
+class ConfigSchema(UnitSchema):
+    """The primary config, ``conf/config.yaml`` (the train stage)."""
+
+    parallel: ParallelSchema = MISSING
     resume: bool = False  # continue from out_dir/checkpoint.pt (agents that checkpoint)
 
 
@@ -154,18 +160,10 @@ class SkillSchema:
 
 
 @dataclass
-class SkillStageSchema:
-    """What the skill stages share: the arena, the agent and the skill of one unit."""
+class SkillStageSchema(UnitSchema):
+    """What the skill stages share: a unit and its skill."""
 
-    arena: ArenaSchema = MISSING
-    agent: Any = MISSING  # validated by the agent's own schema (agent/<name>_schema)
-    robot: RobotSchema = MISSING
-    rf: RFSchema = MISSING
     skill: SkillSchema = MISSING
-    tracking: TrackingSchema = MISSING
-    eval: EvalSchema = field(default_factory=EvalSchema)
-    seed: int = 0
-    out_dir: str = MISSING
 
 
 @dataclass

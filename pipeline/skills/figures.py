@@ -1,6 +1,7 @@
 """Fig. 3 of the paper: the skill RF as dots at the final states of M', coloured by reward."""
 
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -65,6 +66,35 @@ def skill_rf_figure(
     return fig
 
 
+def arena_grid(
+    layouts: Mapping[str, Layout], k_min: float, panels: Mapping[str, Mapping[str, object]]
+) -> tuple[plt.Figure, np.ndarray, list[tuple[plt.Axes, str, str]]]:
+    """A panel per arena (columns) x row key (rows) of ``panels[arena][row]``, each arena drawn.
+
+    Returns the figure, its axes and ``(ax, arena, row)`` per panel.
+    """
+    arenas, rows = list(panels), list(next(iter(panels.values())))
+    fig, axes = plt.subplots(
+        len(rows), len(arenas), figsize=(3.6 * len(arenas) + 0.8, 3.4 * len(rows)),
+        squeeze=False,
+    )  # fmt: skip
+    cells = []
+    for j, arena in enumerate(arenas):
+        for i, row in enumerate(rows):
+            draw_layout(axes[i, j], layouts[arena], k_min)
+            cells.append((axes[i, j], arena, row))
+    return fig, axes, cells
+
+
+def titled(fig: plt.Figure, axes: np.ndarray, dots: Any, label: str, title: str) -> plt.Figure:
+    """``fig`` with a colour bar for ``dots`` (if any panel drew some) and its title."""
+    if dots is not None:
+        bar = fig.colorbar(dots, ax=axes.ravel().tolist(), shrink=0.8, pad=0.02)
+        bar.set_label(label)
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
 def loss_figure(
     layouts: Mapping[str, Layout],
     k_min: float,
@@ -77,29 +107,18 @@ def loss_figure(
     ``visits[arena][policy]`` is ``(xy, loss)`` of the skill visits of pi_M (all seeds);
     grey dots are every visit, coloured ones those with ``loss > large`` (by the loss).
     """
-    arenas, policies = list(visits), list(next(iter(visits.values())))
-    fig, axes = plt.subplots(
-        len(policies), len(arenas), figsize=(3.6 * len(arenas) + 0.8, 3.4 * len(policies)),
-        squeeze=False,
-    )  # fmt: skip
+    fig, axes, cells = arena_grid(layouts, k_min, visits)
     dots = None
-    for j, arena in enumerate(arenas):
-        for i, policy in enumerate(policies):
-            ax = axes[i, j]
-            xy, loss = visits[arena][policy]
-            draw_layout(ax, layouts[arena], k_min)
-            ax.scatter(xy[:, 0], xy[:, 1], s=2, c="0.8", linewidths=0, zorder=2)
-            big = loss > large
-            dots = ax.scatter(
-                xy[big, 0], xy[big, 1], c=loss[big], cmap="magma_r", vmin=large,
-                vmax=max(large * 4, large + 1e-9), s=9, linewidths=0, zorder=3,
-            )  # fmt: skip
-            ax.set_title(f"{arena}, {policy}: {big.mean():.1%} > {large:g}", fontsize=9)
-    if dots is not None:
-        bar = fig.colorbar(dots, ax=axes.ravel().tolist(), shrink=0.8, pad=0.02)
-        bar.set_label("one-step loss Q(pose, pi_M) - Q(pose, pi)")
-    fig.suptitle(title, fontsize=10)
-    return fig
+    for ax, arena, policy in cells:
+        xy, loss = visits[arena][policy]
+        ax.scatter(xy[:, 0], xy[:, 1], s=2, c="0.8", linewidths=0, zorder=2)
+        big = loss > large
+        dots = ax.scatter(
+            xy[big, 0], xy[big, 1], c=loss[big], cmap="magma_r", vmin=large,
+            vmax=max(large * 4, large + 1e-9), s=9, linewidths=0, zorder=3,
+        )  # fmt: skip
+        ax.set_title(f"{arena}, {policy}: {big.mean():.1%} > {large:g}", fontsize=9)
+    return titled(fig, axes, dots, "one-step loss Q(pose, pi_M) - Q(pose, pi)", title)
 
 
 def exit_figure(
@@ -116,26 +135,15 @@ def exit_figure(
     (dots), and R' paid there minus the exit's value to pi_M (red: overpaid, blue:
     underpaid, clipped at ``clip``).
     """
-    arenas, rules = list(points), list(next(iter(points.values())))
-    fig, axes = plt.subplots(
-        len(rules), len(arenas), figsize=(3.6 * len(arenas) + 0.8, 3.4 * len(rules)),
-        squeeze=False,
-    )  # fmt: skip
+    fig, axes, cells = arena_grid(layouts, k_min, points)
     dots = None
-    for j, arena in enumerate(arenas):
-        for i, rule in enumerate(rules):
-            ax = axes[i, j]
-            visit_xy, exit_xy, error = points[arena][rule]
-            draw_layout(ax, layouts[arena], k_min)
-            ax.scatter(visit_xy[:, 0], visit_xy[:, 1], marker="x", s=10, c="black", lw=0.6)
-            dots = ax.scatter(
-                exit_xy[:, 0], exit_xy[:, 1], c=np.clip(error, -clip, clip), cmap="coolwarm",
-                vmin=-clip, vmax=clip, s=14, edgecolors="0.3", linewidths=0.3, zorder=3,
-            )  # fmt: skip
-            over = f", {np.mean(error > 1):.0%} overpaid" if len(error) else ""
-            ax.set_title(f"{arena}, {RULE_TITLES.get(rule, rule)}{over}", fontsize=8)
-    if dots is not None:
-        bar = fig.colorbar(dots, ax=axes.ravel().tolist(), shrink=0.8, pad=0.02)
-        bar.set_label("R' paid - Q^{pi_M}(exit) by rollout")
-    fig.suptitle(title, fontsize=10)
-    return fig
+    for ax, arena, rule in cells:
+        visit_xy, exit_xy, error = points[arena][rule]
+        ax.scatter(visit_xy[:, 0], visit_xy[:, 1], marker="x", s=10, c="black", lw=0.6)
+        dots = ax.scatter(
+            exit_xy[:, 0], exit_xy[:, 1], c=np.clip(error, -clip, clip), cmap="coolwarm",
+            vmin=-clip, vmax=clip, s=14, edgecolors="0.3", linewidths=0.3, zorder=3,
+        )  # fmt: skip
+        over = f", {np.mean(error > 1):.0%} overpaid" if len(error) else ""
+        ax.set_title(f"{arena}, {RULE_TITLES.get(rule, rule)}{over}", fontsize=8)
+    return titled(fig, axes, dots, "R' paid - Q^{pi_M}(exit) by rollout", title)
