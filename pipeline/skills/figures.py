@@ -145,5 +145,5 @@ def exit_figure(
             vmin=-clip, vmax=clip, s=14, edgecolors="0.3", linewidths=0.3, zorder=3,
         )  # fmt: skip
         over = f", {np.mean(error > 1):.0%} overpaid" if len(error) else ""
-        ax.set_title(f"{arena}, {RULE_TITLES.get(rule, rule)}{over}", fontsize=8)
+        ax.set_title(f"{arena}, {rule}{over}", fontsize=9)
     return titled(fig, axes, dots, "R' paid - Q^{pi_M}(exit) by rollout", title)
