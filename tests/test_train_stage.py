@@ -131,6 +131,8 @@ def test_bad_values_are_refused_before_any_work(override, message):
         ("seed=-1", "seed must be >= 0, got -1"),
         ("parallel.workers=-1", "parallel.workers must be >= 0, got -1"),
         ("parallel.address=auto", "parallel.address=auto is set but parallel.workers is 0"),
+        ("+agent.alpah=0.1", "agent.alpah: no such key"),  # Hydra's own hint for the above
+        ("+arena.radius=0.1", "arena.radius: no such key"),
     ],
 )
 def test_values_no_stage_can_use_end_it_with_one_line_before_any_work(
