@@ -1,12 +1,32 @@
-"""Artefacts are written atomically with the umask's mode, and read with one-line errors."""
+"""Artefacts are written atomically with the umask's mode, and read with one-line errors.
 
+A stage's output directory is staged beside it and swapped in whole; what a killed writer
+leaves is recognised by its host and pid and removed by the next writer.
+"""
+
+import json
 import os
 import stat
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from pipeline.io import atomic_path, load_json, load_npz, save_json, save_npz
+import pipeline.io
+from pipeline.io import (
+    STAGE_RECORD,
+    atomic_path,
+    load_json,
+    load_npz,
+    process_tag,
+    remove_stale,
+    save_json,
+    save_npz,
+    staging,
+    staging_dir,
+    swap_in,
+)
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
@@ -68,3 +88,99 @@ def test_a_damaged_artefact_is_one_line_naming_it_and_its_stage(tmp_path, name, 
 def test_a_missing_artefact_names_the_stage_that_writes_it(tmp_path):
     with pytest.raises(FileNotFoundError, match="q_skill.npz not found: run the retrain stage"):
         load_npz(tmp_path / "q_skill.npz")
+
+
+def dead_pid() -> int:
+    """The pid of a process that has ended."""
+    proc = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True
+    )
+    return int(proc.stdout)
+
+
+def stage_output(path, files):
+    path.mkdir(parents=True)
+    for name, text in files.items():
+        (path / name).write_text(text)
+    (path / STAGE_RECORD).write_text("{}")
+
+
+def test_a_temporary_file_carries_the_writers_host_and_pid(tmp_path):
+    with atomic_path(tmp_path / "q.npz") as tmp:
+        assert f".q.npz.{process_tag()}." in tmp.name and tmp.suffix == ".npz"
+    assert staging_dir(tmp_path / "run") == tmp_path / f"run.{process_tag()}"
+
+
+@pytest.mark.parametrize("exchange", [True, False], ids=["renameat2", "two-renames"])
+def test_swap_in_replaces_the_whole_directory(tmp_path, monkeypatch, exchange):
+    if not exchange:
+        monkeypatch.setattr(pipeline.io, "_exchange", lambda a, b: False)
+    out = tmp_path / "run"
+    stage_output(out, {"metrics.json": "old", "figure.png": "old"})
+    with staging(out) as tmp:
+        (tmp / "metrics.json").write_text("new")
+        assert (out / "metrics.json").read_text() == "old"  # untouched while the stage runs
+        swap_in(tmp, out, {"stage": "train"})
+    assert sorted(p.name for p in out.iterdir()) == [STAGE_RECORD, "metrics.json"]
+    assert (out / "metrics.json").read_text() == "new"
+    assert json.loads((out / STAGE_RECORD).read_text()) == {"stage": "train"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # nothing left beside it
+
+
+def test_a_stage_that_fails_leaves_out_dir_as_it_was_and_nothing_beside_it(tmp_path):
+    out = tmp_path / "run"
+    stage_output(out, {"metrics.json": "old"})
+    with pytest.raises(RuntimeError), staging(out) as tmp:
+        (tmp / "metrics.json").write_text("half")
+        raise RuntimeError("failed")
+    assert (out / "metrics.json").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_only_a_stage_output_or_an_empty_directory_is_replaced(tmp_path):
+    (tmp_path / "empty").mkdir()
+    with staging(tmp_path / "empty"):
+        pass
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "thesis.tex").write_text("years of work")
+    with (
+        pytest.raises(ValueError, match="holds files that no stage wrote"),
+        staging(tmp_path / "data"),
+    ):
+        pass
+    assert (tmp_path / "data" / "thesis.tex").is_file()
+    for out in (".", "..", "/"):
+        with pytest.raises(ValueError, match="must name a directory of its own"):
+            staging_dir(out)
+
+
+def test_what_a_killed_writer_left_is_removed_and_a_living_ones_kept(tmp_path):
+    out = tmp_path / "run"
+    stage_output(out, {"metrics.json": "complete"})
+    dead, host = dead_pid(), process_tag().split("-")[1]
+    left = [
+        tmp_path / f"run.tmp-{host}-{dead}",  # a staging directory of a killed stage
+        tmp_path / f".q.npz.tmp-{host}-{dead}.x1_y.npz",  # a killed atomic write
+    ]
+    kept = [
+        tmp_path / f"run.tmp-{host}-{os.getpid()}",  # this process: still running
+        tmp_path / f"run.tmp-otherhost-{dead}",  # another host: cannot tell
+        tmp_path / "run.checkpoint",  # not a temporary name
+    ]
+    left[0].mkdir()
+    (left[0] / "q_table.npz").write_text("half")
+    left[1].write_text("half")
+    for path in kept:
+        path.mkdir()
+    assert sorted(remove_stale(tmp_path)) == sorted(left)
+    assert all(not p.exists() for p in left) and all(p.exists() for p in kept)
+    assert (out / "metrics.json").read_text() == "complete"
+
+
+def test_a_directory_moved_aside_by_an_interrupted_swap_is_put_back(tmp_path):
+    host = process_tag().split("-")[1]
+    aside = tmp_path / f"run.old-{host}-{dead_pid()}"
+    stage_output(aside, {"metrics.json": "complete"})
+    remove_stale(tmp_path, "run.")
+    assert (tmp_path / "run" / "metrics.json").read_text() == "complete"
+    assert not aside.exists()
