@@ -12,7 +12,7 @@ defaults:
   - experiment: null       # conf/experiment/: changes on top of all of the above
 
 seed: 0                      # drives training starts, exploration and Ray workers
-resume: false                # agent=dqn: continue from out_dir/checkpoint.pt
+resume: false                # agent=dqn: continue from <out_dir>.checkpoint/checkpoint.pt
 out_dir: artifacts/train/${arena.name}-${agent.name}-seed${seed}
 
 eval:
@@ -25,7 +25,7 @@ hydra:
     sweep_summary:                # prints and saves summary.md/.csv of a multirun
       _target_: pipeline.sweep.SweepSummary
   run:
-    dir: ${out_dir}
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.io.staging)
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

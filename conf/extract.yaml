@@ -26,7 +26,7 @@ figure:
 
 hydra:
   run:
-    dir: ${out_dir}
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.io.staging)
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

@@ -13,6 +13,6 @@ out_dir: reports
 
 hydra:
   run:
-    dir: ${out_dir}
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.io.staging)
   job:
     chdir: false

@@ -1,4 +1,8 @@
-"""Where the Hydra config tree lives, loading one group file outside Hydra, and YAML checks."""
+"""Where the Hydra config tree lives, its resolvers, loading one group file, and YAML checks.
+
+Importing this module registers the config's resolver ``${urf.staging:<out_dir>}`` (Hydra's
+run directory: where the stage stages ``out_dir``, :func:`pipeline.io.staging_dir`).
+"""
 
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -8,8 +12,19 @@ import yaml
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
+from pipeline.io import staging_dir
+
 #: The project's Hydra config tree (``conf/`` at the repository root).
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+
+
+def _register_resolvers() -> None:
+    OmegaConf.register_new_resolver(
+        "urf.staging", lambda out: str(staging_dir(str(out))), replace=True
+    )
+
+
+_register_resolvers()
 
 
 def known_options(group: str) -> list[str]:

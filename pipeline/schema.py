@@ -147,7 +147,7 @@ class ConfigSchema(UnitSchema):
     """The primary config, ``conf/config.yaml`` (the train stage)."""
 
     parallel: ParallelSchema = MISSING
-    resume: bool = False  # continue from out_dir/checkpoint.pt (agents that checkpoint)
+    resume: bool = False  # continue from <out_dir>.checkpoint/ (agents that checkpoint)
 
 
 @dataclass

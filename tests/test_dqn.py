@@ -19,6 +19,7 @@ from pipeline.agents.dqn.parts import NStep, load_dqn_policy
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import evaluate
 from pipeline.arena.torchrl_env import ArenaTorchEnv
+from pipeline.stages import checkpoint_dir
 from pipeline.stages.train import build, eval_starts, run
 
 REPO = Path(__file__).resolve().parents[1]
@@ -93,7 +94,7 @@ def test_train_stage_writes_every_artefact_and_the_loader_reproduces_eval(tmp_pa
     cfg = compose_config("arena=corridor", f"out_dir={tmp_path}", *TINY)
     keys = ("perf/grad_steps_per_s", "train/grad_steps", "train/replay_size")
     saved = check_train_outputs(tmp_path, run(cfg), "q_net.pt", keys)
-    assert not (tmp_path / "checkpoint.pt").exists()
+    assert not (tmp_path / "checkpoint.pt").exists() and not checkpoint_dir(tmp_path).exists()
     assert saved["train/steps"] == 2048 and saved["eval/episodes"] == 16
     # 4 gradient steps per batch of 64 frames, from the 4th batch (256 frames stored) on
     assert saved["train/grad_steps"] == 29 * 4
@@ -145,25 +146,27 @@ def test_a_killed_run_resumes_from_its_checkpoint(tmp_path):
         stderr=subprocess.DEVNULL,
         env={**os.environ, "PYTHONPATH": str(REPO)},
     )
+    saved = checkpoint_dir(out) / "checkpoint.pt"  # beside out_dir: out_dir only ever complete
     try:
         deadline = time.monotonic() + 120
-        while not (out / "checkpoint.pt").is_file():
+        while not saved.is_file():
             assert proc.poll() is None and time.monotonic() < deadline
             time.sleep(0.2)
         time.sleep(1.0)  # a later checkpoint may replace it (atomically)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
-    ckpt = torch.load(out / "checkpoint.pt", weights_only=False)
+    ckpt = torch.load(saved, weights_only=False)
     frames = ckpt["state"]["frames"]
     assert frames >= 512 and len(ckpt["history"]) >= 1
-    assert not (out / "metrics.json").exists()
+    assert not out.exists()  # the killed run's files stayed in its staging directory
     total = frames + 1024
     metrics = run(compose_config(*args, "resume=true", f"agent.total_steps={total}"))
     assert metrics["train/steps"] == total  # the step counter carried on
     assert metrics["train/replay_size"] == total  # ... and so did the replay buffer
     assert metrics["train/grad_steps"] > ckpt["state"]["grad_steps"]
-    assert not (out / "checkpoint.pt").exists()
+    assert (out / "metrics.json").is_file() and not checkpoint_dir(out).exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith("run")] == ["run"]
 
 
 def test_resume_without_a_checkpoint_is_refused(tmp_path):

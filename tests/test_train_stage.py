@@ -1,5 +1,6 @@
 """The train stage end to end on a tiny budget, through Hydra."""
 
+import json
 import os
 import subprocess
 import sys
@@ -7,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import check_train_outputs, compose_config
+from support import TINY_DQN, check_train_outputs, compose_config
 
-from pipeline.io import load_npz
+from pipeline.io import STAGE_RECORD, load_npz
 from pipeline.stages.train import run
 
 REPO = Path(__file__).resolve().parents[1]
@@ -65,6 +66,44 @@ def test_cli_trains_and_writes_out_dir(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert (out / "metrics.json").is_file() and (out / ".hydra" / "config.yaml").is_file()
+
+
+def files(directory: Path) -> dict[str, bytes]:
+    """Every file under ``directory`` (relative path -> contents)."""
+    return {
+        str(p.relative_to(directory)): p.read_bytes() for p in directory.rglob("*") if p.is_file()
+    }
+
+
+def test_a_rerun_replaces_out_dir_whole(tmp_path):
+    out = tmp_path / "run"
+    run(config(f"out_dir={out}", *TINY))
+    assert (out / "q_table.npz").is_file()
+    run(config(f"out_dir={out}", *TINY, *TINY_DQN))  # another agent, another model file
+    assert (out / "q_net.pt").is_file() and not (out / "q_table.npz").exists()
+    assert json.loads((out / STAGE_RECORD).read_text()) == {"stage": "train"}
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]  # no staging or checkpoint left
+
+
+def test_cli_a_refused_config_leaves_a_finished_out_dir_as_it_was(tmp_path):
+    out = tmp_path / "run"
+    assert cli(f"out_dir={out}", *TINY, cwd=tmp_path).returncode == 0
+    before = files(out)
+    assert ".hydra/overrides.yaml" in before and "train.log" in before
+    proc = cli(f"out_dir={out}", *TINY, "agent.gamma=1.5", cwd=tmp_path)
+    assert proc.returncode != 0 and "agent.gamma must be in [0, 1)" in proc.stderr
+    assert files(out) == before  # not even Hydra's record of the refused config
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]
+
+
+def test_cli_refuses_an_out_dir_that_no_stage_wrote(tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me")
+    proc = cli(f"out_dir={out}", *TINY, cwd=tmp_path)
+    assert proc.returncode != 0 and "holds files that no stage wrote" in proc.stderr
+    assert files(out) == {"notes.txt": b"keep me"}
+    assert "training obstacles" not in proc.stderr  # refused before any work
 
 
 def test_cli_unknown_arena_lists_the_known_ones(tmp_path):

@@ -31,7 +31,7 @@ collector:                 # torchrl Collector over the batched env (K = arena.c
   epsilon_end: 0.05
   epsilon_frames: 150000   # ... over this many frames, then constant
 checkpoint:
-  every_steps: 100000      # checkpoint.pt in out_dir (atomic); resume=true continues from it
+  every_steps: 100000      # train: checkpoint.pt in <out_dir>.checkpoint/ (atomic); resume=true continues from it
   replay: true             # include the replay buffer contents (else it restarts empty)
 log_every_steps: 20000     # one learning-curve point per this many frames
 progress_every_s: 15       # progress line on the console at most this often

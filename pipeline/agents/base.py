@@ -38,8 +38,10 @@ class TrainJob:
         meta: The record saved with the model (arena, robot, RF, agent, seed, ...).
         specs: ``arena``, ``robot`` and ``rf`` mappings (workers build their own arenas).
         parallel: The ``parallel`` config group; None trains in this process.
-        resume: Continue from a checkpoint in ``out_dir`` (agents that checkpoint).
+        resume: Continue from the checkpoint in ``checkpoint_dir`` (agents that checkpoint).
         make_env: ``num_threads -> `` another env like ``env`` (for a collector of its own).
+        checkpoint_dir: Where an agent that checkpoints keeps its resumable state; beside
+            ``out_dir``, which holds only finished results. None: no checkpoints.
 
     """
 
@@ -53,6 +55,7 @@ class TrainJob:
     parallel: Mapping[str, Any] | None = None
     resume: bool = False
     make_env: Callable[[int], Any] | None = None
+    checkpoint_dir: Path | None = None
 
 
 class QFunction(Protocol):
@@ -112,8 +115,8 @@ class Agent(Protocol):
     def check_skill(self, config: Any, skill: Skill, n_sensors: int) -> None:
         """Refuse a skill the agent cannot represent (``ValueError``), before any work."""
 
-    def check_resume(self, out_dir: Path, resume: bool) -> None:
-        """Refuse ``resume=true`` where there is nothing to resume (``ValueError``)."""
+    def check_resume(self, checkpoint_dir: Path, resume: bool) -> None:
+        """Refuse ``resume=true`` with nothing to resume in ``checkpoint_dir`` (``ValueError``)."""
 
     def train(self, job: TrainJob) -> Trained:
         """Train, write ``job.out_dir / job.model_file`` with ``job.meta``; the result."""

@@ -1,7 +1,20 @@
-"""Hydra entry points, one per pipeline stage (``python -m pipeline.stages.<name>``)."""
+"""Hydra entry points, one per pipeline stage (``python -m pipeline.stages.<name>``).
 
+Every stage job has the same life (docs/running.md, "Outputs"):
+
+* :func:`run_or_exit` turns a bad input into one line;
+* :func:`tracked_stage` runs the stage inside one MLflow run, writing into a staging
+  directory beside ``out_dir`` (Hydra's run directory, with its ``.hydra/`` record and log)
+  that is swapped in whole when the stage has finished; ``out_dir`` is therefore always
+  the complete previous result or the complete new one, and what MLflow logs comes from
+  it. An agent's resumable state goes to :func:`checkpoint_dir`, beside ``out_dir`` too.
+"""
+
+import contextlib
+import copy
 import logging
 import os
+import shutil
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -9,7 +22,8 @@ from typing import Any, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
 
-from pipeline.config import config_dirs, malformed_yaml
+from pipeline.config import config_dirs, malformed_yaml  # also registers the resolvers
+from pipeline.io import remove_stale, staging, staging_dir, swap_in
 from pipeline.schema import check_values  # also registers the config schemas with Hydra
 
 T = TypeVar("T")
@@ -32,6 +46,9 @@ def run_or_exit(run: Callable[[DictConfig], T], cfg: DictConfig) -> T:
 
     The config's values are checked first (:func:`~pipeline.schema.check_values`). The
     message is logged and printed as ``error: ...`` and the process exits with status 1.
+    However the stage ends, this process's staging directory of ``out_dir`` (Hydra's run
+    directory, made before the stage could refuse its config) does not outlive it unless it
+    was swapped in.
     """
     try:
         check_values(cfg)
@@ -39,6 +56,9 @@ def run_or_exit(run: Callable[[DictConfig], T], cfg: DictConfig) -> T:
     except (ValueError, FileNotFoundError) as e:
         log.error("%s", e)
         sys.exit(f"error: {e}")
+    finally:
+        with contextlib.suppress(Exception):  # an out_dir that does not resolve: nothing staged
+            shutil.rmtree(staging_dir(str(cfg.out_dir)), ignore_errors=True)
 
 
 def run_name(cfg: DictConfig, stage: str) -> str:
@@ -51,6 +71,23 @@ def run_name(cfg: DictConfig, stage: str) -> str:
     if "rule" in cfg:
         parts.append(str(cfg.rule))
     return "-".join(parts) + (f"-seed{cfg.seed}" if "seed" in cfg else "")
+
+
+def checkpoint_dir(out_dir: str | Path) -> Path:
+    """Where an agent keeps the resumable state of a run into ``out_dir``: ``<out_dir>.checkpoint``.
+
+    Beside ``out_dir``, not in it: it survives a killed run (``resume=true`` reads it) and is
+    removed once the run's ``out_dir`` is swapped in.
+    """
+    out = Path(out_dir)
+    return out.with_name(f"{out.name}.checkpoint")
+
+
+def writing_to(cfg: DictConfig, directory: Path) -> DictConfig:
+    """A copy of ``cfg`` whose ``out_dir`` is ``directory``."""
+    staged = copy.deepcopy(cfg)
+    staged.out_dir = str(directory)
+    return staged
 
 
 #: Config keys naming a stage's input directories, and the stage that writes each.
@@ -81,9 +118,13 @@ def upstream_tags(cfg: DictConfig) -> dict[str, str]:
 def tracked_stage(
     run: Callable[[DictConfig], T], stage: str, metrics_file: str | None = "metrics.json"
 ) -> Callable[[DictConfig], T]:
-    """``run`` inside one MLflow run (``cfg.tracking``) that logs ``out_dir`` when it ends.
+    """``run`` inside one MLflow run (``cfg.tracking``), into a staged ``out_dir``.
 
-    The tracking store is checked before ``run`` starts (by
+    ``run`` gets ``cfg`` with ``out_dir`` pointing at the staging directory
+    (:func:`pipeline.io.staging`: an ``out_dir`` that is neither empty nor a stage's output
+    is refused before the MLflow run starts); when it returns, the directory is swapped in
+    (:func:`pipeline.io.swap_in`), the :func:`checkpoint_dir` is removed, and the MLflow run
+    logs the final ``out_dir``. The tracking store is checked before ``run`` starts (by
     :func:`~pipeline.tracking.tracked_run`), so a dead server stops the stage before any
     work; the run is tagged ``stage`` (and MLflow's source tags), named by :func:`run_name`
     and described by its headline (:mod:`pipeline.stages.headlines`); it names the runs
@@ -100,10 +141,17 @@ def tracked_stage(
     }
 
     def tracked(cfg: DictConfig) -> Any:
-        with tracked_run(cfg.tracking, cfg, tags=tags, run_name=run_name(cfg, stage)) as tracker:
+        out = Path(cfg.out_dir)
+        remove_stale(checkpoint_dir(out))
+        with (
+            staging(out) as tmp,
+            tracked_run(cfg.tracking, cfg, tags=tags, run_name=run_name(cfg, stage)) as tracker,
+        ):
             tracker.set_tags(upstream_tags(cfg) if tracker.enabled else {})
-            result = run(cfg)
-            out = Path(cfg.out_dir)
+            result = run(writing_to(cfg, tmp))
+            swap_in(tmp, out, {"stage": stage})
+            shutil.rmtree(checkpoint_dir(out), ignore_errors=True)
+            log.info("%s: %s complete", stage, out)
             final = tracker.log_outputs(out, metrics_file)
             line = headline(stage, final)
             if line:

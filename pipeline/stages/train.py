@@ -1,6 +1,7 @@
 """Train one agent in one arena: ``python -m pipeline.stages.train arena=corridor seed=0``.
 
-Writes into ``out_dir``: the agent's model file (``q_table.npz`` of the tabular agent, with
+Writes into ``out_dir`` (default ``runs/train/<arena>-<agent>-seed<seed>``, replaced whole
+when the run has finished): the agent's model file (``q_table.npz`` of the tabular agent, with
 its discretisation; ``q_net.pt`` of the DQN: see :mod:`pipeline.agents.registry`),
 ``metrics.json``, ``learning_curve.csv``, ``arena.png`` (Fig. 1) and ``trajectories.png``
 (Fig. 2).
@@ -22,7 +23,7 @@ from pipeline.arena.evaluate import Evaluation, evaluate
 from pipeline.config import container
 from pipeline.io import save_csv, save_figure, save_json
 from pipeline.plots import arena_figure, learning_curve_figure, trajectories_figure
-from pipeline.stages import cli, run_or_exit, tracked_stage
+from pipeline.stages import checkpoint_dir, cli, run_or_exit, tracked_stage
 from pipeline.sweep import write_job_summary
 
 log = logging.getLogger(__name__)
@@ -32,7 +33,7 @@ def build(cfg: DictConfig) -> tuple[ArenaBatch, Agent, Any]:
     """Validate the config and build the arena batch, the agent and its config (fails fast)."""
     agent = registry.get(str(cfg.agent.name))
     config = agent.config(cfg.agent)
-    agent.check_resume(Path(cfg.out_dir), bool(cfg.resume))
+    agent.check_resume(checkpoint_dir(cfg.out_dir), bool(cfg.resume))
     batch = make_arena_batch(
         container(cfg.arena),
         robot=container(cfg.robot),
@@ -81,8 +82,10 @@ def run_meta(cfg: DictConfig) -> dict[str, Any]:
     }
 
 
-def train_job(cfg: DictConfig, batch: ArenaBatch, agent: Agent, config: Any) -> TrainJob:
-    """The agent's training run on the configured arena."""
+def train_job(
+    cfg: DictConfig, batch: ArenaBatch, agent: Agent, config: Any, checkpoints: Path | None
+) -> TrainJob:
+    """The agent's training run on the configured arena, resumable from ``checkpoints``."""
     specs = {key: container(cfg[key]) for key in ("arena", "robot", "rf")}
     return TrainJob(
         config=config,
@@ -94,13 +97,17 @@ def train_job(cfg: DictConfig, batch: ArenaBatch, agent: Agent, config: Any) -> 
         specs=specs,
         parallel=container(cfg.parallel),
         resume=bool(cfg.resume),
+        checkpoint_dir=checkpoints,
     )
 
 
 def train_and_write(
-    cfg: DictConfig, batch: ArenaBatch, agent: Agent, config: Any
+    cfg: DictConfig, batch: ArenaBatch, agent: Agent, config: Any, checkpoints: Path | None = None
 ) -> dict[str, float]:
-    """Train, evaluate and write every artefact of one run into ``out_dir``."""
+    """Train, evaluate and write every artefact of one run into ``out_dir``.
+
+    ``checkpoints``: where the agent keeps its resumable state (None: nowhere).
+    """
     out = Path(cfg.out_dir)
     name = f"{cfg.arena.name}/{cfg.agent.name}/seed {cfg.seed}"
     states = agent.states(config, batch.robot.n_sensors)
@@ -111,7 +118,7 @@ def train_and_write(
         batch.copies,
         f"{states.n_states} states" if states else "raw observations",
     )
-    result: Trained = agent.train(train_job(cfg, batch, agent, config))
+    result: Trained = agent.train(train_job(cfg, batch, agent, config, checkpoints))
     t0 = time.perf_counter()
     ev = evaluate(batch, result.q.act, eval_starts(batch, cfg), record=int(cfg.eval.trajectories))
     metrics = {
@@ -139,10 +146,18 @@ def train_and_write(
 
 
 def run(cfg: DictConfig) -> dict[str, float]:
-    """One training job: validate everything first, then train inside an MLflow run."""
+    """One training job: validate everything first, then train inside an MLflow run.
+
+    The run writes into a staging directory that replaces ``out_dir`` when it has finished
+    (:func:`~pipeline.stages.tracked_stage`); checkpoints go to
+    :func:`~pipeline.stages.checkpoint_dir`, where ``resume=true`` finds them.
+    """
     batch, agent, config = build(cfg)  # config, layout and RF errors stop us here
+    checkpoints = checkpoint_dir(cfg.out_dir)
     try:
-        metrics = tracked_stage(lambda c: train_and_write(c, batch, agent, config), "train")(cfg)
+        metrics = tracked_stage(
+            lambda c: train_and_write(c, batch, agent, config, checkpoints), "train"
+        )(cfg)
     finally:
         batch.close()
     write_job_summary(cfg, metrics)

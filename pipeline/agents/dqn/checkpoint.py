@@ -1,4 +1,8 @@
-"""DQN checkpoints: the whole training state in ``out_dir/checkpoint.pt`` (atomic writes).
+"""DQN checkpoints: the whole training state in ``checkpoint.pt`` (atomic writes).
+
+The file lives in the run's checkpoint directory (``<out_dir>.checkpoint``, beside
+``out_dir``: :func:`pipeline.stages.checkpoint_dir`), so a killed run leaves ``out_dir`` as
+it was and ``resume=true`` still finds it.
 
 Saved: frame and gradient-step counters (:class:`~pipeline.agents.dqn.loop.LoopState`),
 network and target network (the ``DQNLoss`` state), Adam state, the epsilon module, the
@@ -63,11 +67,11 @@ def _comparable(meta: Mapping[str, Any]) -> dict[str, Any]:
     return {**meta, "agent": agent}
 
 
-def check_resume(out: Path, resume: bool) -> None:
-    """Refuse ``resume=true`` when ``out`` holds no checkpoint (before any work)."""
-    if resume and not (out / CHECKPOINT).is_file():
+def check_resume(directory: Path, resume: bool) -> None:
+    """Refuse ``resume=true`` when ``directory`` holds no checkpoint (before any work)."""
+    if resume and not (directory / CHECKPOINT).is_file():
         raise ValueError(
-            f"resume=true but {out / CHECKPOINT} does not exist: run without resume "
+            f"resume=true but {directory / CHECKPOINT} does not exist: run without resume "
             "(or point out_dir at the interrupted run)"
         )
 

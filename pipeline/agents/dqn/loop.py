@@ -12,13 +12,15 @@ frames, each followed by a soft target update.
 Under the universal RF an episode's return is the reward of its last step (eq. 1 pays only
 on termination), so the learning curve reads returns off the ``done`` transitions.
 
-**Checkpoint** (``checkpoint.pt`` in ``out_dir``, atomic, every ``checkpoint.every_steps``
-frames): frame and gradient-step counters, network and target network, Adam state, the
-epsilon module, the replay buffer (``checkpoint.replay``), torch's RNG, the learning curve
-and the policy-selection state. ``resume=true`` continues from it. Lost on resume: the
-episodes running at the checkpoint (every copy starts a fresh episode, from a start
-generator reseeded with ``[seed, frames]``), so a resumed run continues the same learner
-but does not repeat the uninterrupted run's numbers. The file is removed when the run ends.
+**Checkpoint** (``checkpoint.pt`` in the job's ``checkpoint_dir``, beside ``out_dir``;
+atomic, every ``checkpoint.every_steps`` frames; none without a ``checkpoint_dir``): frame and
+gradient-step counters, network and target network, Adam state, the epsilon module, the
+replay buffer (``checkpoint.replay``), torch's RNG, the learning curve and the
+policy-selection state. ``resume=true`` continues from it. Lost on resume: the episodes
+running at the checkpoint (every copy starts a fresh episode, from a start generator
+reseeded with ``[seed, frames]``), so a resumed run continues the same learner but does not
+repeat the uninterrupted run's numbers. The stage removes the checkpoint once the run's
+``out_dir`` is complete (:func:`pipeline.stages.tracked_stage`).
 """
 
 import contextlib
@@ -171,7 +173,7 @@ def learn(
     learner: Learner,
     cfg: DQNConfig,
     selector: NetSelector,
-    out: Path,
+    checkpoints: Path | None,
     state: LoopState,
     curve: Curve,
     meta: Mapping[str, Any],
@@ -203,12 +205,13 @@ def learn(
                 {"train/loss": state.loss, "train/grad_steps": float(state.grad_steps)}
             )
         if (
-            cfg.checkpoint.every_steps
+            checkpoints is not None
+            and cfg.checkpoint.every_steps
             and state.frames - state.last_checkpoint >= cfg.checkpoint.every_steps
             and not last
         ):
             state.last_checkpoint = state.frames
-            save_checkpoint(out / CHECKPOINT, learner, cfg, state, curve, selector, meta)
+            save_checkpoint(checkpoints / CHECKPOINT, learner, cfg, state, curve, selector, meta)
     result = DQNResult(
         net,
         history=curve.history,
@@ -238,7 +241,7 @@ def train_dqn(
     batch: ArenaBatch,
     specs: Mapping[str, Any],
     seed: int,
-    out: Path,
+    checkpoints: Path | None,
     resume: bool,
     parallel: Mapping[str, Any] | None = None,
     meta: Mapping[str, Any] | None = None,
@@ -251,8 +254,8 @@ def train_dqn(
         batch: arena copies for the greedy validation episodes.
         specs: ``arena``, ``robot``, ``rf`` config mappings (each source builds its envs).
         seed: drives torch, the validation starts and the env starts.
-        out: ``out_dir`` (checkpoints).
-        resume: continue from ``out/checkpoint.pt``.
+        checkpoints: the directory of ``checkpoint.pt`` (None: no checkpoints).
+        resume: continue from ``checkpoints/checkpoint.pt``.
         parallel: the ``parallel`` group; ``workers > 0`` collects with Ray workers.
         meta: the run's config record; a checkpoint made under another one is refused
             (``agent.total_steps`` may differ: a resumed run may get a larger budget).
@@ -275,7 +278,10 @@ def train_dqn(
     curve = Curve(cfg, cfg.total_steps)  # type: ignore[arg-type]
     state = LoopState()
     if resume:
-        state = LoopState(**load_checkpoint(out / CHECKPOINT, learner, curve, selector, meta or {}))
+        if checkpoints is None:
+            raise ValueError("resume=true needs a checkpoint directory")
+        path = checkpoints / CHECKPOINT
+        state = LoopState(**load_checkpoint(path, learner, curve, selector, meta or {}))
     env_seed = [seed, state.frames]
     parallel = parallel or {}
     workers = int(parallel.get("workers", 0))
@@ -303,6 +309,4 @@ def train_dqn(
             source = RaySource(specs, cfg, env_seed, parallel)
             log.info("%d Ray DQN collection workers x %d copies", workers, batch.copies)
         stack.callback(source.close)
-        result = learn(source, learner, cfg, selector, out, state, curve, meta or {})
-    (out / CHECKPOINT).unlink(missing_ok=True)
-    return result
+        return learn(source, learner, cfg, selector, checkpoints, state, curve, meta or {})

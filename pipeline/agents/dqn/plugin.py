@@ -81,9 +81,9 @@ class DQNAgent:
     def check_skill(self, config: DQNConfig, skill: Skill, n_sensors: int) -> None:
         """Any skill predicate works on raw observations."""
 
-    def check_resume(self, out_dir: Path, resume: bool) -> None:
-        """``resume=true`` needs a checkpoint in ``out_dir``."""
-        check_resume(out_dir, resume)
+    def check_resume(self, checkpoint_dir: Path, resume: bool) -> None:
+        """``resume=true`` needs a checkpoint in ``checkpoint_dir``."""
+        check_resume(checkpoint_dir, resume)
 
     def train(self, job: TrainJob) -> Trained:
         """Train (in this process or with Ray collection workers) and write ``q_net.pt``."""
@@ -93,7 +93,7 @@ class DQNAgent:
             env,
             job.specs,
             job.seed,
-            job.out_dir,
+            job.checkpoint_dir,
             job.resume,
             job.parallel,
             job.meta,

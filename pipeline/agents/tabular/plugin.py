@@ -60,7 +60,7 @@ class TabularAgent:
         """The skill must be expressible on the discretisation."""
         skill_states(skill, self.states(config, n_sensors))
 
-    def check_resume(self, out_dir: Path, resume: bool) -> None:
+    def check_resume(self, checkpoint_dir: Path, resume: bool) -> None:
         """Q-learning runs do not checkpoint."""
         if resume:
             raise ValueError("resume=true needs agent=dqn (Q-learning runs do not checkpoint)")
