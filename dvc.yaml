@@ -1,7 +1,8 @@
 # The study end to end: `dvc repro` (what it runs: conf/study.yaml; parameters: conf/).
 # Every stage is a `python -m pipeline.stages.<name>` Hydra app; its params are the conf/
 # files it composes (DVC only watches them; conf/ stays the one source of truth) and its
-# deps the code it runs and the artefacts it reads. Paths: pipeline/study.py.
+# deps the code it runs and the artefacts it reads. Paths: pipeline/study.py. Every stage is
+# given its out_dir: a stage's own default is runs/<stage>/..., outside the study's artefacts.
 vars:
   - conf/study.yaml          # name, seeds, units, experiment, arenas, agents, skill_agents, skills
 
@@ -149,7 +150,9 @@ stages:
       - artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
 
   transfer:                  # every policy of the study evaluated in every arena
-    cmd: python -m pipeline.stages.transfer experiment=${experiment} tracking.sweep_id=study-${name}
+    cmd: >-
+      python -m pipeline.stages.transfer experiment=${experiment} tracking.sweep_id=study-${name}
+      out_dir=artifacts/transfer
     deps:
       - pipeline/stages/transfer.py
       - pipeline/study.py
@@ -167,7 +170,9 @@ stages:
       - artifacts/transfer
 
   report:                    # reports/index.md: Fig. 1-3, tables, transfer matrix, H2 verdict
-    cmd: python -m pipeline.stages.report experiment=${experiment} tracking.sweep_id=study-${name}
+    cmd: >-
+      python -m pipeline.stages.report experiment=${experiment} tracking.sweep_id=study-${name}
+      out_dir=reports
     deps:
       - pipeline/stages/report.py
       - pipeline/report.py

@@ -9,7 +9,7 @@ defaults:
   - experiment: null       # conf/experiment/: changes on top of all of the above
 
 artifacts: artifacts       # the stages' outputs: train/, extract/, verify/, transfer/
-out_dir: reports
+out_dir: ${urf.out_dir:report}     # dvc.yaml: reports
 
 hydra:
   run:

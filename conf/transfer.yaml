@@ -10,7 +10,7 @@ defaults:
 
 artifacts: artifacts                 # the policies: <artifacts>/train/<arena>-<agent>-seed<seed>/
 extra_targets: [open]                # arenas a policy is also evaluated in (not trained in)
-out_dir: artifacts/transfer
+out_dir: ${urf.out_dir:transfer}
 
 eval:                        # the same starts as train's evaluation (conf/config.yaml)
   episodes: 200

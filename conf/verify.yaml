@@ -22,7 +22,7 @@ retrain_dirs:                                                            # q_ski
 # far two runs of the same learner on M itself agree on the skill (the ceiling of learning)
 reference_train_dir: null
 reference_seed: null           # its training seed (must differ from seed)
-out_dir: artifacts/verify/${arena.name}-${agent.name}-${skill.name}-seed${seed}
+out_dir: ${urf.out_dir:verify/${arena.name}-${agent.name}-${skill.name}-seed${seed}}
 
 eval:                        # the same starts as train's evaluation (conf/config.yaml)
   episodes: 200

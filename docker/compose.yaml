@@ -75,7 +75,8 @@ services:
         condition: service_started
       mlflow:
         condition: service_healthy
-    volumes:
+    volumes:                 # the sweep's jobs write multirun/<date>/<job>/train/...
+      - ../multirun:/home/urf/urf-pipeline/multirun
       - ../artifacts:/home/urf/urf-pipeline/artifacts
       - ../reports:/home/urf/urf-pipeline/reports
 

@@ -1,9 +1,11 @@
 """Where the Hydra config tree lives, its resolvers, loading one group file, and YAML checks.
 
-Importing this module registers the config's resolver ``${urf.staging:<out_dir>}`` (Hydra's
-run directory: where the stage stages ``out_dir``, :func:`pipeline.io.staging_dir`).
+Importing this module registers the config's resolvers: ``${urf.out_dir:<path>}`` (a
+stage's default ``out_dir``, :func:`default_out_dir`) and ``${urf.staging:<out_dir>}``
+(Hydra's run directory: where the stage stages ``out_dir``, :func:`pipeline.io.staging_dir`).
 """
 
+import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -13,12 +15,32 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from pipeline.io import staging_dir
+from pipeline.study import RUNS
 
 #: The project's Hydra config tree (``conf/`` at the repository root).
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
 
+def default_out_dir(path: str) -> str:
+    """A stage's default ``out_dir``: ``runs/<path>``, in a multirun inside the job's directory.
+
+    In a Hydra multirun every job gets ``<hydra.sweep.dir>/<hydra.sweep.subdir>/<path>``, so
+    jobs that differ only in an override (``agent.gamma=0.9,0.95``) never share a directory.
+    A stage's own ``out_dir`` never defaults to the study's ``artifacts/``: ``dvc.yaml``
+    names those explicitly.
+    """
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    if HydraConfig.initialized():
+        hc = HydraConfig.get()
+        if hc.mode == RunMode.MULTIRUN:
+            return os.path.join(str(hc.sweep.dir), str(hc.sweep.subdir), path)
+    return str(RUNS / path)
+
+
 def _register_resolvers() -> None:
+    OmegaConf.register_new_resolver("urf.out_dir", default_out_dir, replace=True)
     OmegaConf.register_new_resolver(
         "urf.staging", lambda out: str(staging_dir(str(out))), replace=True
     )

@@ -1,13 +1,16 @@
 """Where each stage of the study writes: one place for the artefact paths.
 
-The stage configs (``conf/*.yaml``: ``out_dir``, ``train_dir``, ...) and ``dvc.yaml`` name
-the same directories; ``tests/test_study.py`` checks that they agree with these functions.
+``dvc.yaml`` and the stage configs' input defaults (``train_dir``, ``extract_dir``, ...)
+name the same directories; a stage's own default ``out_dir`` is the same path under
+:data:`RUNS` instead. ``tests/test_study.py`` checks that they agree with these functions.
 """
 
 from pathlib import Path
 
-#: Root of every stage's output (DVC ``outs``).
+#: Root of every stage's output in the study (DVC ``outs``; ``dvc.yaml`` passes the paths).
 ARTIFACTS = Path("artifacts")
+#: Root of a stage's default ``out_dir`` outside the study (``${urf.out_dir:...}``).
+RUNS = Path("runs")
 
 
 def train_dir(arena: str, agent: str, seed: int, root: Path = ARTIFACTS) -> Path:

@@ -204,7 +204,7 @@ def test_cli_refuses_a_bad_value_with_one_line(tmp_path):
 
 def test_the_dqn_experiment_selects_the_neural_agent():
     cfg = compose_config("experiment=dqn")
-    assert cfg.agent.name == "dqn" and cfg.out_dir == "artifacts/train/obstacles-dqn-seed0"
+    assert cfg.agent.name == "dqn" and cfg.out_dir == "runs/train/obstacles-dqn-seed0"
     assert cfg.agent.loss.n_steps == 3 and cfg.resume is False
 
 

@@ -1,4 +1,8 @@
-"""The study's wiring: stage configs, ``pipeline.study`` and ``dvc.yaml`` name the same paths."""
+"""The study's wiring: stage configs, ``pipeline.study`` and ``dvc.yaml`` name the same paths.
+
+A stage run by hand reads the study's artefacts by default but writes under ``runs/``: only
+``dvc.yaml`` writes the study's artefacts, and it names every ``out_dir``.
+"""
 
 from pathlib import Path
 
@@ -7,7 +11,15 @@ import yaml
 from support import compose_config
 
 from pipeline.config import CONF_DIR
-from pipeline.study import extract_dir, retrain_dir, train_dir, transfer_dir, verify_dir
+from pipeline.study import (
+    ARTIFACTS,
+    RUNS,
+    extract_dir,
+    retrain_dir,
+    train_dir,
+    transfer_dir,
+    verify_dir,
+)
 
 REPO = CONF_DIR.parent
 STUDY = yaml.safe_load((CONF_DIR / "study.yaml").read_text())
@@ -18,25 +30,31 @@ def _overrides(arena: str, agent: str, skill: str, seed: int, *more: str) -> lis
     return [f"arena={arena}", f"agent={agent}", f"skill={skill}", f"seed={seed}", *more]
 
 
-def test_stage_configs_default_to_the_study_paths():
+def test_stage_configs_read_the_study_paths_and_write_outside_them():
     arena, agent, skill, seed = CASE
     train = compose_config(f"arena={arena}", f"agent={agent}", f"seed={seed}")
     extract = compose_config(*_overrides(*CASE), config_name="extract")
     retrain = compose_config(*_overrides(*CASE, "rule=paper"), config_name="retrain")
     verify = compose_config(*_overrides(*CASE), config_name="verify")
+    transfer = compose_config(config_name="transfer")
+    report = compose_config(config_name="report")
 
-    assert Path(train.out_dir) == train_dir(arena, agent, seed)
+    # the inputs: the study's artefacts
     assert Path(extract.train_dir) == train_dir(arena, agent, seed)
-    assert Path(extract.out_dir) == extract_dir(arena, agent, skill, seed)
     assert Path(retrain.extract_dir) == extract_dir(arena, agent, skill, seed)
-    assert Path(retrain.out_dir) == retrain_dir(arena, agent, skill, "paper", seed)
     assert Path(verify.train_dir) == train_dir(arena, agent, seed)
     assert Path(verify.extract_dir) == extract_dir(arena, agent, skill, seed)
     assert {rule: Path(d) for rule, d in verify.retrain_dirs.items()} == {
         rule: retrain_dir(arena, agent, skill, rule, seed) for rule in ("paper", "exit_value")
     }
-    assert Path(verify.out_dir) == verify_dir(arena, agent, skill, seed)
-    assert Path(compose_config(config_name="transfer").out_dir) == transfer_dir()
+    assert Path(transfer.artifacts) == Path(report.artifacts) == ARTIFACTS
+    # the outputs: the same layout under runs/, never the study's own
+    assert Path(train.out_dir) == train_dir(arena, agent, seed, RUNS)
+    assert Path(extract.out_dir) == extract_dir(arena, agent, skill, seed, RUNS)
+    assert Path(retrain.out_dir) == retrain_dir(arena, agent, skill, "paper", seed, RUNS)
+    assert Path(verify.out_dir) == verify_dir(arena, agent, skill, seed, RUNS)
+    assert Path(transfer.out_dir) == transfer_dir(RUNS)
+    assert Path(report.out_dir) == RUNS / "report"
 
 
 @pytest.fixture(scope="module")
@@ -82,8 +100,7 @@ def test_dvc_yaml_runs_every_case_of_the_study_into_the_study_paths(dvc_stages):
     for name, (cmd, outs) in dvc_stages.items():
         assert cmd.startswith(f"python -m pipeline.stages.{name.split('@')[0]} "), name
         assert f"experiment={STUDY['experiment']}" in cmd, name
-        if "@" in name:
-            assert f"out_dir={outs[0]}" in cmd.split(), name
+        assert f"out_dir={outs[0]}" in cmd.split(), name  # never a stage's own default
 
 
 def test_every_seed_is_a_unit_once_with_the_floor_of_another_seed():

@@ -1,10 +1,13 @@
 """Hydra multirun sweeps, one by one and as Ray tasks, with MLflow runs grouped per sweep."""
 
+import csv
 import subprocess
 import sys
 
 import pytest
 from mlflow.tracking import MlflowClient
+
+from pipeline.io import load_npz
 
 pytestmark = pytest.mark.slow
 
@@ -17,24 +20,40 @@ TINY = [
 ]
 
 
-def sweep(tmp_path, *args):
+def multirun(tmp_path, *args):
     return subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pipeline.stages.train",
-            "--multirun",
-            *args,
-            *TINY,
-            f"hydra.sweep.dir={tmp_path}/sweep",
-            f"tracking.uri=sqlite:///{tmp_path}/mlflow.db",
-            "out_dir=" + str(tmp_path) + "/runs/${arena.name}-${seed}",
-        ],
+        [sys.executable, "-m", "pipeline.stages.train", "--multirun", *args, *TINY],
         capture_output=True,
         text=True,
         timeout=600,
         cwd=tmp_path,
     )
+
+
+def sweep(tmp_path, *args):
+    return multirun(
+        tmp_path,
+        *args,
+        f"hydra.sweep.dir={tmp_path}/sweep",
+        f"tracking.uri=sqlite:///{tmp_path}/mlflow.db",
+        "out_dir=" + str(tmp_path) + "/runs/${arena.name}-${seed}",
+    )
+
+
+def test_every_job_of_a_sweep_writes_its_own_out_dir(tmp_path):
+    # the jobs differ in an override that no default path names
+    proc = multirun(
+        tmp_path, "agent.gamma=0.5,0.99", f"hydra.sweep.dir={tmp_path}/sweep", "tracking=off"
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    with (tmp_path / "sweep" / "summary.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    listed = [row["out_dir"] for row in rows]
+    name = "train/obstacles-qlearning-seed0"
+    assert listed == [f"{tmp_path}/sweep/0/{name}", f"{tmp_path}/sweep/1/{name}"]
+    gammas = [load_npz(f"{out}/q_table.npz")[0]["agent"]["gamma"] for out in listed]
+    assert gammas == [0.5, 0.99]  # both results intact, each job's own
+    assert not (tmp_path / "runs").exists()  # a plain run's default is not a sweep's
 
 
 @pytest.mark.parametrize("launcher", ["basic", "ray"])
