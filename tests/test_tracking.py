@@ -4,6 +4,7 @@ import json
 import os
 import re
 import shutil
+import socket
 import subprocess
 import sys
 import textwrap
@@ -188,6 +189,38 @@ def test_failing_job_ends_failed_and_reraises(tracking):
     assert run.info.status == "FAILED"
     assert run.data.tags["error"] == "RuntimeError: boom"
     assert run.data.metrics == {"train/return": 1.0}
+
+
+def test_runs_a_killed_process_left_running_are_ended_by_the_next_run_into_its_out_dir(
+    tracking, tmp_path
+):
+    out = str(tmp_path / "run")
+    with tracked_run(tracking, {"seed": 0}):  # the experiment exists
+        pass
+    c = client(tracking["uri"])
+    exp_id = c.get_experiment_by_name(tracking["experiment"]).experiment_id
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True
+    )
+    here = socket.gethostname()
+
+    def left_running(host, pid, into=out):  # what a process killed by SIGKILL leaves
+        tags = {"out_dir": into, "host": host, "pid": str(pid)}
+        return c.create_run(exp_id, tags=tags).info.run_id
+
+    stale = left_running(here, int(dead.stdout))
+    alive = left_running(here, os.getpid())  # still running: leave it
+    elsewhere = left_running("another-host", int(dead.stdout))  # cannot tell: leave it
+    other_dir = left_running(here, int(dead.stdout), into=str(tmp_path / "other"))
+    with tracked_run(tracking, {"seed": 0, "out_dir": out}) as tracker:
+        pass
+    status = {
+        run_id: c.get_run(run_id).info.status for run_id in (stale, alive, elsewhere, other_dir)
+    }
+    assert status == {stale: "KILLED", alive: "RUNNING", elsewhere: "RUNNING", other_dir: "RUNNING"}
+    assert "ended by a later run" in c.get_run(stale).data.tags["error"]
+    mine = c.get_run(tracker.run_id).data.tags
+    assert (mine["host"], mine["pid"], mine["out_dir"]) == (here, str(os.getpid()), out)
 
 
 def test_log_pytorch_model_logs_the_callers_network(tracking, tmp_path):

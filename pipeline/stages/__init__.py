@@ -2,7 +2,8 @@
 
 Every stage job has the same life (docs/running.md, "Outputs"):
 
-* :func:`run_or_exit` turns a bad input into one line;
+* :func:`run_or_exit` turns a bad input into one line and SIGTERM into an orderly stop
+  (:class:`Terminated`: ``finally`` blocks run, the MLflow run ends KILLED, as on Ctrl-C);
 * :func:`tracked_stage` runs the stage inside one MLflow run, writing into a staging
   directory beside ``out_dir`` (Hydra's run directory, with its ``.hydra/`` record and log)
   that is swapped in whole when the stage has finished; ``out_dir`` is therefore always
@@ -15,9 +16,13 @@ import copy
 import logging
 import os
 import shutil
+import signal
 import sys
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from types import FrameType
 from typing import Any, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
@@ -41,21 +46,63 @@ def cli(main: Callable[[], Any]) -> None:
     main()
 
 
+class Terminated(SystemExit):
+    """Raised in the main thread on SIGTERM: the process exits with status 128 + signal."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(128 + signum)
+        self.signum = signum
+
+    def __str__(self) -> str:
+        return f"terminated by {signal.Signals(self.signum).name}"
+
+
+@contextmanager
+def sigterm_stops() -> Iterator[None]:
+    """While the block runs, SIGTERM raises :class:`Terminated` in the main thread.
+
+    Only in the main thread and where nobody else handles SIGTERM: Ray's handler (in a
+    Ray worker, and in a driver from ``ray.init`` on) raises ``SystemExit`` too, which also
+    ends the MLflow run KILLED. A second SIGTERM kills the process at once, as without this.
+    """
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+    ):
+        yield
+        return
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        signal.signal(signum, signal.SIG_DFL)
+        raise Terminated(signum)
+
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        if signal.getsignal(signal.SIGTERM) is stop:  # not replaced meanwhile (ray.init)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def run_or_exit(run: Callable[[DictConfig], T], cfg: DictConfig) -> T:
     """Run a stage; a bad input (``ValueError``/``FileNotFoundError``) ends it with one line.
 
     The config's values are checked first (:func:`~pipeline.schema.check_values`). The
     message is logged and printed as ``error: ...`` and the process exits with status 1.
-    However the stage ends, this process's staging directory of ``out_dir`` (Hydra's run
-    directory, made before the stage could refuse its config) does not outlive it unless it
-    was swapped in.
+    SIGTERM stops the stage like Ctrl-C (:func:`sigterm_stops`). However the stage ends,
+    this process's staging directory of ``out_dir`` (Hydra's run directory, made before
+    the stage could refuse its config) does not outlive it unless it was swapped in.
     """
     try:
-        check_values(cfg)
-        return run(cfg)
+        with sigterm_stops():
+            check_values(cfg)
+            return run(cfg)
     except (ValueError, FileNotFoundError) as e:
         log.error("%s", e)
         sys.exit(f"error: {e}")
+    except Terminated as e:
+        log.warning("%s: stopped", e)
+        raise
     finally:
         with contextlib.suppress(Exception):  # an out_dir that does not resolve: nothing staged
             shutil.rmtree(staging_dir(str(cfg.out_dir)), ignore_errors=True)

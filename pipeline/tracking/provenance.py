@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import getpass
 import os
+import socket
 import subprocess
 from collections.abc import Mapping
 from pathlib import Path
@@ -67,6 +68,7 @@ def _base_tags(config: Mapping[str, Any], extra: Mapping[str, str]) -> dict[str,
             tags[key] = str(config[key])
     if config.get("out_dir") is not None:
         tags["out_dir"] = os.path.abspath(str(config["out_dir"]))
+    tags["host"], tags["pid"] = socket.gethostname(), str(os.getpid())
     commit, dirty = git_commit()
     if commit:
         tags["git_commit"] = tags["mlflow.source.git.commit"] = commit

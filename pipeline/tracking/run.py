@@ -8,6 +8,7 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
+from pipeline.io import process_ended
 from pipeline.tracking.logger import RunLogger
 from pipeline.tracking.lookup import store_uri
 from pipeline.tracking.params import MAX_TAG_VAL_LENGTH, _cut, _plain, flatten_config
@@ -22,6 +23,42 @@ log = logging.getLogger(__package__)  # "pipeline.tracking", as before the split
 CONFIG_ARTIFACT = "resolved_config.yaml"
 
 
+#: The ``error`` tag of a run that :func:`end_stale_runs` ended.
+STALE = (
+    "its process ended without ending the run (killed by SIGKILL?); ended by a later run "
+    "into the same out_dir"
+)
+
+
+def end_stale_runs(client: Any, exp_id: str, out_dir: str) -> list[str]:
+    """End as KILLED the RUNNING runs into ``out_dir`` whose process (on this host) has ended.
+
+    Nothing can end the MLflow run of a process killed by SIGKILL; the next run into the
+    same ``out_dir`` does, if that process ran on this host (its ``host`` and ``pid`` tags).
+    Runs of other hosts and of processes still alive are left alone.
+
+    Returns:
+        The ids of the runs ended.
+
+    """
+    if "'" in out_dir:  # not expressible in a filter string
+        return []
+    found = client.search_runs(
+        [exp_id],
+        filter_string=f"tags.out_dir = '{out_dir}' and attributes.status = 'RUNNING'",
+        max_results=100,
+    )
+    ended = []
+    for run in found:
+        host, pid = run.data.tags.get("host"), run.data.tags.get("pid", "")
+        if host and pid.isdigit() and process_ended(host, int(pid)):
+            client.set_tag(run.info.run_id, "error", STALE)
+            client.set_terminated(run.info.run_id, "KILLED")
+            log.warning("tracking: ended stale MLflow run %s (KILLED)", run.info.run_id)
+            ended.append(run.info.run_id)
+    return ended
+
+
 @contextmanager
 def tracked_run(
     tracking: Mapping[str, Any],
@@ -31,11 +68,14 @@ def tracked_run(
 ) -> Iterator[RunLogger]:
     """One MLflow run around a training job; yields its :class:`RunLogger`.
 
-    Logs at the start: params (:func:`flatten_config` of ``config``), tags (``arena``,
-    ``agent``, ``seed``, ``out_dir``, ``git_commit``, ``git_dirty``, ``sweep_id`` and
-    ``hydra_job_num`` in a sweep, then ``tags``) and ``config`` resolved as
-    :data:`CONFIG_ARTIFACT`. Ends the run FINISHED, or FAILED (KILLED on e.g.
-    KeyboardInterrupt) with an ``error`` tag when the block raises; the exception propagates.
+    First ends as KILLED the runs into the same ``out_dir`` that a killed process left
+    RUNNING (:func:`end_stale_runs`). Logs at the start: params (:func:`flatten_config` of
+    ``config``), tags (``arena``, ``agent``, ``seed``, ``out_dir``, ``host``, ``pid``,
+    ``git_commit``, ``git_dirty``, ``sweep_id`` and ``hydra_job_num`` in a sweep, then
+    ``tags``) and ``config`` resolved as :data:`CONFIG_ARTIFACT`. Ends the run FINISHED, or
+    FAILED (KILLED on a ``BaseException`` such as KeyboardInterrupt or SIGTERM's
+    :class:`~pipeline.stages.Terminated`) with an ``error`` tag when the block raises; the
+    exception propagates.
     With tracking off it yields a logger that does nothing and imports nothing.
 
     Args:
@@ -66,6 +106,8 @@ def tracked_run(
     with _init_lock(uri):  # the client creates the store (and a new database's tables)
         client = MlflowClient(tracking_uri=uri)
         exp_id = _experiment_id(client, s.experiment, uri)
+        if "out_dir" in all_tags:
+            end_stale_runs(client, exp_id, all_tags["out_dir"])
         parent = mine = ""
         if sweep_id:
             all_tags["sweep_id"] = sweep_id
