@@ -55,7 +55,7 @@ def test_the_network_is_logged_as_an_mlflow_model(tmp_path):
         models = mlflow.search_logged_models(
             experiment_ids=[exp.experiment_id], output_format="list"
         )
-        (model,) = [m for m in models if m.name == "q_net"]
+        (model,) = [m for m in models if m.name == "q_net-out"]  # q_net-<out_dir name>
         assert model.source_run_id == finished.info.run_id
         net = mlflow.pytorch.load_model(model.model_uri)
     finally:

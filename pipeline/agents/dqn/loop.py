@@ -35,7 +35,14 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
-from pipeline.agents.common import Curve, Score, SnapshotSelector, linear_schedule, validation_score
+from pipeline.agents.common import (
+    Curve,
+    Score,
+    SnapshotSelector,
+    linear_schedule,
+    success_rate,
+    validation_score,
+)
 from pipeline.agents.dqn.checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.parts import (
@@ -83,7 +90,11 @@ class NetSelector(SnapshotSelector):
     """Policy selection over network snapshots (state dicts)."""
 
     def __init__(
-        self, batch: ArenaBatch | None, net: torch.nn.Module, starts: np.ndarray, score: Score
+        self,
+        batch: ArenaBatch | None,
+        net: torch.nn.Module,
+        starts: np.ndarray,
+        score: Score = success_rate,
     ):
         super().__init__(batch, starts, score)
         self.net, self.transform = net, ObsTransform.for_batch(batch) if batch else None

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.agents.common import Curve, Score, SnapshotSelector, validation_score
+from pipeline.agents.common import Curve, Score, SnapshotSelector, success_rate, validation_score
 from pipeline.agents.tabular.config import QLearningConfig
 from pipeline.agents.tabular.qlearning import epsilon_greedy, greedy, linear_schedule, q_update
 from pipeline.arena.discretise import Discretiser
@@ -36,7 +36,11 @@ class Selector(SnapshotSelector):
     """Policy selection over Q-table snapshots (see :class:`SnapshotSelector`)."""
 
     def __init__(
-        self, batch: ArenaBatch | None, disc: Discretiser, starts: np.ndarray, score: Score
+        self,
+        batch: ArenaBatch | None,
+        disc: Discretiser,
+        starts: np.ndarray,
+        score: Score = success_rate,
     ):
         super().__init__(batch, starts, score)
         self.disc = disc
