@@ -79,3 +79,17 @@ def test_sweep_runs_every_job_and_summarises(tmp_path, launcher):
     assert {r.info.status for r in children} == {"FINISHED"}
     assert len({r.data.tags["mlflow.parentRunId"] for r in children}) == 1
     assert all(r.data.params["arena.name"] == r.data.tags["arena"] for r in children)
+
+
+def test_a_failing_job_does_not_stop_the_sweep_and_the_summary_lists_it(tmp_path):
+    proc = sweep(tmp_path, "agent.gamma=0.9,1.5,0.95", "tracking=off")
+    assert proc.returncode == 1
+    assert "error: agent.gamma must be in [0, 1), got 1.5\n" in proc.stderr  # Hydra's last word
+    assert "Traceback" not in proc.stderr
+    summary = (tmp_path / "sweep" / "summary.md").read_text().splitlines()
+    assert len(summary) == 2 + 3  # header, rule, one row per job
+    assert "| 1 | obstacles | qlearning | 0 | FAILED: agent.gamma must be in [0, 1)" in summary[3]
+    for job, line in ((0, summary[2]), (2, summary[4])):
+        assert line.startswith(f"| {job} | obstacles |") and "FAILED" not in line
+    with (tmp_path / "sweep" / "summary.csv").open() as f:
+        assert [r["status"] for r in csv.DictReader(f)] == ["ok", "failed", "ok"]

@@ -25,11 +25,13 @@ from pathlib import Path
 from types import FrameType
 from typing import Any, TypeVar
 
+from hydra.errors import CompactHydraException
 from omegaconf import DictConfig, OmegaConf
 
 from pipeline.config import config_dirs, malformed_yaml  # also registers the resolvers
 from pipeline.io import remove_stale, staging, staging_dir, swap_in
 from pipeline.schema import check_values  # also registers the config schemas with Hydra
+from pipeline.sweep import in_multirun, write_job_failure
 
 T = TypeVar("T")
 log = logging.getLogger(__name__)
@@ -44,6 +46,13 @@ def cli(main: Callable[[], Any]) -> None:
     if problem:
         sys.exit(f"error: {problem}")
     main()
+
+
+class JobFailed(CompactHydraException):
+    """A multirun job that refused its input.
+
+    Hydra records the job FAILED, runs the other jobs, and prints this line at the end.
+    """
 
 
 class Terminated(SystemExit):
@@ -88,7 +97,9 @@ def run_or_exit(run: Callable[[DictConfig], T], cfg: DictConfig) -> T:
     """Run a stage; a bad input (``ValueError``/``FileNotFoundError``) ends it with one line.
 
     The config's values are checked first (:func:`~pipeline.schema.check_values`). The
-    message is logged and printed as ``error: ...`` and the process exits with status 1.
+    message is logged and printed as ``error: ...`` and the process exits with status 1;
+    a job of a multirun instead notes its failure for the sweep's summary and raises
+    :class:`JobFailed`, so that Hydra runs the other jobs and ends with this line.
     SIGTERM stops the stage like Ctrl-C (:func:`sigterm_stops`). However the stage ends,
     this process's staging directory of ``out_dir`` (Hydra's run directory, made before
     the stage could refuse its config) does not outlive it unless it was swapped in.
@@ -99,6 +110,9 @@ def run_or_exit(run: Callable[[DictConfig], T], cfg: DictConfig) -> T:
             return run(cfg)
     except (ValueError, FileNotFoundError) as e:
         log.error("%s", e)
+        if in_multirun():  # the sweep's other jobs still run; its summary lists this one
+            write_job_failure(cfg, e)
+            raise JobFailed(f"error: {e}") from None
         sys.exit(f"error: {e}")
     except Terminated as e:
         log.warning("%s: stopped", e)
