@@ -18,12 +18,8 @@ import numpy as np  # noqa: E402
 
 from pipeline.arena.layout import Layout  # noqa: E402
 from pipeline.io import load_json, load_npz  # noqa: E402
-from pipeline.plots import draw_layout, plot_success  # noqa: E402
+from pipeline.plots import MAX_WIDTH_IN, draw_layout, plot_success  # noqa: E402
 from pipeline.skills.figures import RULE_TITLES  # noqa: E402
-
-#: The widest a report figure is drawn, in inches: 1,344 px at the 120 dpi of
-#: :func:`pipeline.io.save_figure`, so a page or screen 1,400 px wide shows it whole.
-MAX_WIDTH_IN = 11.2
 
 
 def read_json(path: Path) -> dict[str, Any]:

@@ -24,6 +24,7 @@ from pipeline.report import (
     image_grid,
     skill_rf_grid,
 )
+from pipeline.skills.figures import exit_figure, loss_figure
 
 PAGE_PX = 1400
 AGENTS = ["qlearning", "dqn"]
@@ -86,6 +87,19 @@ def curve(steps: int) -> list[dict[str, float]]:
     ]
 
 
+def h2_losses(arenas: list[str], rng: np.random.Generator) -> dict:
+    """``{arena: {policy: (xy, loss)}}`` of 50 skill visits, as the report passes them."""
+    policies = [*RULE_NAMES, "floor"]
+    return {a: {p: (rng.uniform(0, 4, (50, 2)), rng.exponential(2, 50)) for p in policies}
+            for a in arenas}  # fmt: skip
+
+
+def h2_exits(arenas: list[str], rng: np.random.Generator) -> dict:
+    """``{arena: {rule: (visit_xy, exit_xy, paid - worth)}}`` of 10 large-loss visits."""
+    return {a: {r: (rng.uniform(0, 4, (10, 2)), rng.uniform(0, 4, (10, 2)), rng.normal(0, 9, 10))
+                for r in RULE_NAMES} for a in arenas}  # fmt: skip
+
+
 @pytest.mark.parametrize("arenas", STUDIES.values(), ids=STUDIES.keys())
 def test_every_report_figure_fits_a_page_1400_px_wide(arenas, tmp_path, rng):
     figures = {
@@ -101,6 +115,8 @@ def test_every_report_figure_fits_a_page_1400_px_wide(arenas, tmp_path, rng):
             {(a, g): curve(300_000) for a in arenas for g in AGENTS}, arenas, AGENTS
         ),
         "agreement": agreement_figure(agreement_rows(verify_metrics(arenas), RULE_NAMES)),
+        "h2_losses": loss_figure(layouts(arenas), 0.2, h2_losses(arenas, rng), 5.0, "losses"),
+        "h2_exits": exit_figure(layouts(arenas), 0.2, h2_exits(arenas, rng), "exits"),
     }
     widths = {name: saved_width(fig, tmp_path / f"{name}.png") for name, fig in figures.items()}
     assert {name: w for name, w in widths.items() if w > PAGE_PX} == {}

@@ -6,7 +6,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.arena.layout import Layout
-from pipeline.plots import draw_layout, plt
+from pipeline.plots import MAX_WIDTH_IN, draw_layout, plt
 
 #: Panel titles of the exit rules.
 RULE_TITLES = {
@@ -74,8 +74,9 @@ def arena_grid(
     Returns the figure, its axes and ``(ax, arena, row)`` per panel.
     """
     arenas, rows = list(panels), list(next(iter(panels.values())))
+    side = min(3.6, (MAX_WIDTH_IN - 0.8) / len(arenas))  # a colour bar beside them
     fig, axes = plt.subplots(
-        len(rows), len(arenas), figsize=(3.6 * len(arenas) + 0.8, 3.4 * len(rows)),
+        len(rows), len(arenas), figsize=(side * len(arenas) + 0.8, side * 0.95 * len(rows)),
         squeeze=False,
     )  # fmt: skip
     cells = []
