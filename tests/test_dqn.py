@@ -208,7 +208,9 @@ def test_the_dqn_experiment_selects_the_neural_agent():
     assert cfg.agent.loss.n_steps == 3 and cfg.resume is False
 
 
-@pytest.mark.parametrize("how", ["truncated", "random bytes"])
+# random bytes of these seeds make torch raise UnpicklingError, IndexError, UnicodeDecodeError
+# and KeyError (found by trying seeds; IndexError once escaped as a traceback)
+@pytest.mark.parametrize("how", ["truncated", 0, 17, 54, 62])
 def test_a_damaged_network_is_one_line_naming_it_and_its_stage(tmp_path, how):
     from pipeline.agents.dqn.parts import load_q_net, make_qnet, save_q_net
 
@@ -216,7 +218,10 @@ def test_a_damaged_network_is_one_line_naming_it_and_its_stage(tmp_path, how):
     run_dir.mkdir(parents=True)
     save_q_net(run_dir / "q_net.pt", make_qnet(11, 3, (8,)), {"n_obs": 11, "n_actions": 3})
     whole = (run_dir / "q_net.pt").read_bytes()
-    damaged = whole[: len(whole) // 2] if how == "truncated" else os.urandom(len(whole))
+    if how == "truncated":
+        damaged = whole[: len(whole) // 2]
+    else:
+        damaged = np.random.default_rng(how).bytes(len(whole))
     (run_dir / "q_net.pt").write_bytes(damaged)
     with pytest.raises(ValueError) as refused:
         load_q_net(run_dir)

@@ -62,7 +62,8 @@ def damaged(tmp_path, name, how):
     else:
         save_json(path, {"eval/success_rate": 1.0})
     whole = path.read_bytes()
-    path.write_bytes(whole[: len(whole) // 2] if how == "truncated" else os.urandom(len(whole)))
+    noise = np.random.default_rng(0).bytes(len(whole))  # the same bytes every run
+    path.write_bytes(whole[: len(whole) // 2] if how == "truncated" else noise)
     return path
 
 

@@ -12,7 +12,6 @@ policy-selection state and the run's config record. Not saved: the running episo
 """
 
 import logging
-import pickle
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ import torch
 from pipeline.agents.common import Curve, SnapshotSelector
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.parts import Learner
-from pipeline.io import CORRUPT, atomic_path, corrupt
+from pipeline.io import atomic_path, corrupt
 
 log = logging.getLogger(__name__)
 
@@ -94,7 +93,7 @@ def load_checkpoint(
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=False)
         saved, now = ckpt["meta"], _comparable(meta)
-    except (*CORRUPT, pickle.UnpicklingError, TypeError) as e:
+    except Exception as e:  # damaged bytes make torch raise almost anything (IndexError, ...)
         raise corrupt(path, e) from None
     differ = sorted(k for k in saved.keys() | now.keys() if saved.get(k) != now.get(k))
     if differ:

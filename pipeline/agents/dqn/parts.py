@@ -7,7 +7,6 @@ The training loop is :mod:`pipeline.agents.dqn.loop`, the config
 the public artefact ``q_net.pt`` with :func:`save_q_net` / :func:`load_dqn_policy`.
 """
 
-import pickle
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +22,7 @@ from torchrl.objectives import DQNLoss, SoftUpdate
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.arena.evaluate import Policy
 from pipeline.arena.torchrl_env import ObsTransform
-from pipeline.io import CORRUPT, atomic_path, corrupt
+from pipeline.io import atomic_path, corrupt
 
 #: The network artefact of a DQN training run (in its ``out_dir``).
 Q_NET = "q_net.pt"
@@ -185,7 +184,7 @@ def load_q_net(train_dir: str | Path) -> tuple[MLP, dict[str, Any]]:
         meta = saved["meta"]
         net = make_qnet(int(meta["n_obs"]), int(meta["n_actions"]), tuple(meta["hidden"]))
         net.load_state_dict(saved["state_dict"])
-    except (*CORRUPT, pickle.UnpicklingError, TypeError) as e:
+    except Exception as e:  # damaged bytes make torch raise almost anything (IndexError, ...)
         raise corrupt(path, e) from None
     net.eval()
     torch.set_num_threads(int(meta.get("agent", {}).get("torch_threads", 1)))
