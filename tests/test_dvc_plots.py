@@ -53,14 +53,16 @@ def plot_files(plots: list) -> tuple[set[str], set[str]]:
     return data, images
 
 
-def write_learning_curve(path: Path, steps: int) -> None:
-    """A learning_curve.csv like the train stage's (greedy success only every other row)."""
+def write_learning_curve(path: Path, steps: int, power: float = 1.0) -> None:
+    """A learning_curve.csv like the train stage's (greedy success only every other row);
+    ``power`` bends the curve, so that runs drawn together can be told apart."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as f:
         out = csv.writer(f)
         out.writerow(["step", "train/success_rate", "train/greedy_success_rate"])
         for n in range(1, 11):
-            out.writerow([n * steps / 10, n / 10, n / 10 if n % 2 else "nan"])
+            rate = (n / 10) ** power
+            out.writerow([n * steps / 10, rate, rate if n % 2 else "nan"])
 
 
 def write_agreement(path: Path) -> None:
@@ -92,9 +94,10 @@ def plots_repo(tmp_path_factory) -> Path:
     plots = project_plots()
     (root / "dvc.yaml").write_text(yaml.safe_dump({"plots": plots}, sort_keys=False))
     data, images = plot_files(plots)
-    for name in data:
+    for i, name in enumerate(sorted(data)):
         if name.endswith("learning_curve.csv"):
-            write_learning_curve(root / name, 300_000 if "-dqn-" in name else 1_000_000)
+            steps = 300_000 if "-dqn-" in name else 1_000_000
+            write_learning_curve(root / name, steps, power=0.5 + 0.5 * (i % 3))
         else:
             write_agreement(root / name)
     for name in images:
@@ -208,8 +211,16 @@ needs_browser = pytest.mark.skipif(
 )
 
 
-def draw(page: Path, tmp: Path) -> str:
-    """The DOM of ``page`` after headless Chromium, with every request failing, ran it."""
+def draw(page: Path, tmp: Path, *action: str) -> str:
+    """The DOM of ``page`` after headless Chromium, with every request failing, ran it.
+
+    With ``URF_SCREENSHOTS`` set (a folder, e.g. ``docs/figures``) it also saves the page
+    as ``dvc_plots.png`` there, the screenshot docs/running.md shows.
+    """
+    folder = os.environ.get("URF_SCREENSHOTS")
+    if folder and not action:
+        draw(page, tmp, "--window-size=1400,1800",
+             f"--screenshot={Path(folder).resolve() / 'dvc_plots.png'}")  # fmt: skip
     return run(
         page.parent,
         browser(),
@@ -219,7 +230,7 @@ def draw(page: Path, tmp: Path) -> str:
         f"--user-data-dir={tmp / 'profile'}",
         "--proxy-server=127.0.0.1:9",  # every network request fails
         "--virtual-time-budget=10000",
-        "--dump-dom",
+        *(action or ("--dump-dom",)),
         page.as_uri(),
         timeout=120,
     )
