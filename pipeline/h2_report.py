@@ -169,13 +169,19 @@ def _replication(criterion: str, v: Verdict, rows: Sequence[dict[str, Any]], th:
     return f"{len(bad)} of {len(rows)} units fail it on their own ({where})"
 
 
+def h2_by_arena(verified: Verified) -> dict[str, list[Mapping[str, np.ndarray]]]:
+    """The ``h2.npz`` arrays of each arena's units (its seeds), in the study's order."""
+    arenas: dict[str, list[Mapping[str, np.ndarray]]] = {}
+    for (arena, _), (_, h2) in verified.items():
+        arenas.setdefault(arena, []).append(h2)
+    return arenas
+
+
 def loss_visits(
     verified: Verified, policies: Sequence[str]
 ) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
     """``{arena: {policy: (xy, loss)}}`` of pi_M's skill visits over the study's seeds."""
-    arenas: dict[str, list[Mapping[str, np.ndarray]]] = {}
-    for (arena, _), (_, h2) in verified.items():
-        arenas.setdefault(arena, []).append(h2)
+    arenas = h2_by_arena(verified)
     out = {}
     for arena, arrays in arenas.items():
         xy = np.concatenate([a["visit_pose"][:, :2] for a in arrays])
@@ -191,9 +197,7 @@ def exit_points(
     The visits are pi_M's skill visits where pi_M''s one-step loss exceeds ``large``; the
     exits those pi_M' reaches from them (:func:`~pipeline.skills.h2.exit_errors`).
     """
-    arenas: dict[str, list[Mapping[str, np.ndarray]]] = {}
-    for (arena, _), (_, h2) in verified.items():
-        arenas.setdefault(arena, []).append(h2)
+    arenas = h2_by_arena(verified)
     out: dict[str, dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
     for arena, arrays in arenas.items():
         out[arena] = {}
