@@ -83,6 +83,11 @@ def gather(cfg: DictConfig) -> dict[str, Any]:
     }
 
 
+def case_name(agent: str, skill: str, rule: str, skills: Any) -> str:
+    """``<agent>/<rule>`` (``<agent>/<skill>/<rule>`` when the study has several skills)."""
+    return f"{agent}/{rule}" if len(skills) == 1 else f"{agent}/{skill}/{rule}"
+
+
 def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
     """The Hypothesis 2 verdict of every skill agent x skill x rule.
 
@@ -100,7 +105,7 @@ def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
         for skill in s.skills:
             verified = read_verified(s, root, agent, skill)
             for rule in (*RULE_NAMES, FLOOR):
-                case = f"{agent}/{rule}" if len(s.skills) == 1 else f"{agent}/{skill}/{rule}"
+                case = case_name(agent, skill, rule, s.skills)
                 v, rows = judge(verified, root, agent, skill, rule, th)
                 judged[case] = v
                 summary.update(summary_keys(f"h2/{case}", v))
@@ -113,7 +118,7 @@ def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
             readings.append(f"![large one-step losses, {agent} / {skill}]({name})")
             points = exit_points(verified, RULE_NAMES, large)
             for rule in RULE_NAMES:
-                case = f"{agent}/{rule}" if len(s.skills) == 1 else f"{agent}/{skill}/{rule}"
+                case = case_name(agent, skill, rule, s.skills)
                 readings.append(exit_reading(case, {a: p[rule] for a, p in points.items()}))
             name = f"h2_exits_{agent}_{skill}.png"
             title = f"{agent} / {skill}: where pi_M' leaves the skill from its large losses"
