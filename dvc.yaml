@@ -72,18 +72,20 @@ stages:
     outs:
       - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
 
-  retrain:                   # pi_M' from scratch on the skill MDP M', one run per exit rule
-    matrix:
+  retrain:                   # pi_M' from scratch on the skill MDP M', both exit rules at once:
+    matrix:                  # one Hydra multirun of two jobs, run as Ray tasks (both cores)
       arena: ${arenas}
       agent: ${skill_agents}
       skill: ${skills}
-      rule: [paper, exit_value]
       seed: ${seeds}
     cmd: >-
-      python -m pipeline.stages.retrain arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} rule=${item.rule} seed=${item.seed} experiment=${experiment} tracking.sweep_id=study-${name}
+      python -m pipeline.stages.retrain --multirun hydra/launcher=ray rule=paper,exit_value
+      +hydra.launcher.ray.init.include_dashboard=false
+      arena=${item.arena} agent=${item.agent}
+      skill=${item.skill} seed=${item.seed} experiment=${experiment} tracking.sweep_id=study-${name}
       extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
-      out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${item.seed}
+      'out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-\${rule}-seed${item.seed}'
+      hydra.sweep.dir=runs/study/retrain/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
     deps:
       - pipeline/stages/retrain.py
       - pipeline/stages/skill_inputs.py
@@ -105,7 +107,8 @@ stages:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:
     outs:
-      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-${item.rule}-seed${item.seed}
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${item.seed}
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${item.seed}
 
   verify:                    # Hypothesis 2: pi_M' against pi_M on the skill, both rules
     matrix:

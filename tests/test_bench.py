@@ -32,3 +32,26 @@ def test_dqn_benchmark_prints_its_table():
     assert "| in-process | " in proc.stdout and "grad steps/s" in proc.stdout
     proc = bench("dqn", "--workers", "0,-1")
     assert proc.returncode == 2 and "--workers must be comma-separated integers >= 0" in proc.stderr
+
+
+def test_study_benchmark_counts_overlapping_runs_once_and_the_time_between_them():
+    from pipeline.bench.study import Sample, gaps, mean_busy, table, union
+
+    assert union([(4, 6), (0, 2), (1, 3)]) == [(0, 3), (4, 6)]
+    assert gaps([(0, 3), (4, 6)], -1, 7) == [(-1, 0), (3, 4), (6, 7)]
+    samples = [Sample(t, cores) for t, cores in [(1, 2.0), (2, 2.0), (4, 1.0), (5, 0.0)]]
+    assert mean_busy(samples, [(0, 2)]) == 2.0 and mean_busy(samples, [(3, 5)]) == 0.5
+    runs = [  # two retrain runs at once, then a report run
+        {"stage": "retrain", "agent": "dqn", "start": 0.0, "end": 2.0},
+        {"stage": "retrain", "agent": "dqn", "start": 0.5, "end": 2.0},
+        {"stage": "report", "agent": "", "start": 3.0, "end": 4.0},
+    ]
+    rows = table(runs, samples, 0.0, 5.0).splitlines()
+    assert rows[2] == "| retrain | dqn | 2 | 2 | 4 | 2.00 |"
+    assert rows[3] == "| report | - | 1 | 1 | 1 | 1.00 |"
+    assert rows[4] == "| outside runs | - | - | 2 | - | 0.00 |"  # 2-3 s and 4-5 s
+
+
+def test_study_benchmark_refuses_a_directory_that_is_no_checkout(tmp_path):
+    proc = bench("study", "--dir", str(tmp_path))
+    assert proc.returncode == 1 and "has no dvc.yaml" in proc.stderr

@@ -68,7 +68,7 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
     assert ran == {
         *(f"train@{a}-{g}-{s}" for a, g, s in runs),
         *(f"extract@{a}-{g}-near_obstacle-{s}" for a, g, s in runs),
-        *(f"retrain@{a}-{g}-near_obstacle-{r}-{s}" for a, g, s in runs for r in RULES),
+        *(f"retrain@{a}-{g}-near_obstacle-{s}" for a, g, s in runs),  # both rules at once
         *(f"verify@{a}-{g}-near_obstacle-unit{s}" for a, g, s in runs),
         "transfer",
         "report",
@@ -181,8 +181,7 @@ def test_editing_one_arena_marks_only_its_stages_and_the_summaries(clone, first_
             for stage, rest in (
                 ("train", f"-{seed}"),
                 ("extract", f"-near_obstacle-{seed}"),
-                ("retrain", f"-near_obstacle-paper-{seed}"),
-                ("retrain", f"-near_obstacle-exit_value-{seed}"),
+                ("retrain", f"-near_obstacle-{seed}"),
                 ("verify", f"-near_obstacle-unit{seed}"),
             )
         ),

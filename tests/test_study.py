@@ -4,6 +4,7 @@ A stage run by hand reads the study's artefacts by default but writes under ``ru
 ``dvc.yaml`` writes the study's artefacts, and it names every ``out_dir``.
 """
 
+import shlex
 from pathlib import Path
 
 import pytest
@@ -82,9 +83,8 @@ def test_dvc_yaml_runs_every_case_of_the_study_into_the_study_paths(dvc_stages):
         **{f"train@{a}-{g}-{s}": train_dir(a, g, s) for a, g, s in runs},
         **{f"extract@{a}-{g}-{k}-{s}": extract_dir(a, g, k, s) for a, g, k, s in cases},
         **{
-            f"retrain@{a}-{g}-{k}-{r}-{s}": retrain_dir(a, g, k, r, s)
+            f"retrain@{a}-{g}-{k}-{s}": [retrain_dir(a, g, k, r, s) for r in ("paper", "exit_value")]
             for a, g, k, s in cases
-            for r in ("paper", "exit_value")
         },
         **{
             f"verify@{a}-{g}-{k}-unit{i}": verify_dir(a, g, k, u["seed"])
@@ -94,13 +94,31 @@ def test_dvc_yaml_runs_every_case_of_the_study_into_the_study_paths(dvc_stages):
         "transfer": transfer_dir(),
         "report": Path("reports"),
     }
-    assert {name: [str(path)] for name, path in expected.items()} == {
-        name: outs for name, (_, outs) in dvc_stages.items()
-    }
+    assert {
+        name: [str(p) for p in (paths if isinstance(paths, list) else [paths])]
+        for name, paths in expected.items()
+    } == {name: outs for name, (_, outs) in dvc_stages.items()}
     for name, (cmd, outs) in dvc_stages.items():
         assert cmd.startswith(f"python -m pipeline.stages.{name.split('@')[0]} "), name
         assert f"experiment={STUDY['experiment']}" in cmd, name
-        assert f"out_dir={outs[0]}" in cmd.split(), name  # never a stage's own default
+        assert out_dirs(cmd) == outs, name  # never a stage's own default
+
+
+def out_dirs(cmd: str) -> list[str]:
+    """The ``out_dir`` of each job of a stage's command (a multirun: one per ``rule``)."""
+    args = dict(a.split("=", 1) for a in shlex.split(cmd) if "=" in a)
+    rules = args["rule"].split(",") if "--multirun" in cmd else [None]
+    return [args["out_dir"].replace("${rule}", r) if r else args["out_dir"] for r in rules]
+
+
+def test_retrain_runs_both_exit_rules_of_a_unit_as_ray_tasks_outside_the_study_paths(dvc_stages):
+    for name, (cmd, _) in dvc_stages.items():
+        if name.startswith("retrain@"):
+            args = shlex.split(cmd)
+            assert "--multirun" in args and "hydra/launcher=ray" in args, name
+            assert "rule=paper,exit_value" in args, name
+            sweep = next(a.split("=", 1)[1] for a in args if a.startswith("hydra.sweep.dir="))
+            assert Path(sweep).parts[0] == str(RUNS), name  # job logs: not a DVC output
 
 
 def test_every_seed_is_a_unit_once_with_the_floor_of_another_seed():

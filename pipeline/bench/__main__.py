@@ -3,6 +3,7 @@
 ``python -m pipeline.bench sim [--arena A] [--ks 1,16,64,256] [--seconds S] [--threads N]``
 ``python -m pipeline.bench scale [--arena A] [--workers 1,2] [--copies K] [--seconds S]``
 ``python -m pipeline.bench dqn [--arena A] [--workers 0,1,2] [--seconds S]``
+``python -m pipeline.bench study [--dir D] [--interval S] [-- DVC REPRO ARGS]``
 """
 
 import argparse
@@ -45,7 +46,18 @@ def main(argv: list[str] | None = None) -> None:
     p_dqn.add_argument("--arena", default="obstacles")
     p_dqn.add_argument("--workers", default="0,1,2", help="comma-separated W (0: in-process)")
     p_dqn.add_argument("--seconds", type=float, default=10.0, help="time per measurement")
+    p_study = sub.add_parser(
+        "study", help="`dvc repro` of the study: wall time and busy cores per stage"
+    )
+    p_study.add_argument("--dir", default=".", help="a checkout of the project")
+    p_study.add_argument("--interval", type=float, default=1.0, help="CPU sampling period, s")
+    p_study.add_argument("dvc_args", nargs="*", help="passed to `dvc repro` (after --)")
     args = parser.parse_args(argv)
+    if args.bench == "study":
+        from pipeline.bench import study
+
+        study.main(args.dir, args.dvc_args, args.interval)
+        return
     try:
         load_group("arena", args.arena)
     except ValueError as e:
