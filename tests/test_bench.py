@@ -12,10 +12,15 @@ def test_sim_benchmark_prints_its_table():
     proc = bench("sim", "--ks", "1,4,32", "--seconds", "0.2")
     assert proc.returncode == 0, proc.stderr
     assert "| K | mode | robot-steps/s | x K=1 |" in proc.stdout
+    assert "| PyBullet floor, robot-steps/s | x floor |" in proc.stdout
     assert "| 4 | qlearning |" in proc.stdout
     assert "| 32 | qlearning, no culling |" in proc.stdout
     assert "| 4 | qlearning, no culling |" not in proc.stdout  # too few copies to cull
     assert "culling speeds Q-learning at K=32 up " in proc.stdout
+    rows = [line.split("|") for line in proc.stdout.splitlines() if line.startswith("| 32 |")]
+    for row in rows:  # the PyBullet calls alone are a floor: no run is faster than it
+        rate, floor = (float(row[i].replace(",", "")) for i in (3, 7))
+        assert rate <= floor and abs(float(row[8].strip()[:-1]) - rate / floor) <= 0.01
 
 
 def test_bench_refuses_an_unknown_arena_and_bad_numbers():

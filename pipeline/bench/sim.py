@@ -3,9 +3,10 @@
 For each K the benchmark runs random actions and then tabular Q-learning (the real
 learner, policy selection off) for about ``seconds`` each, and splits the wall time into
 PyBullet calls (placing bodies, contact queries, the ray batch) and everything else
-(our numpy and Python). Q-learning runs once more with culling off (every ray cast, every
-robot queried; see :mod:`pipeline.arena.core`) for K >= ``CULL_MIN_ROBOTS``, and the
-speed-up of culling is printed.
+(our numpy and Python); the PyBullet calls alone give the floor (the robot-steps/s if
+nothing else took time) and the ratio to it. Q-learning runs once more with culling off
+(every ray cast, every robot queried; see :mod:`pipeline.arena.core`) for
+K >= ``CULL_MIN_ROBOTS``, and the speed-up of culling is printed.
 """
 
 import time
@@ -34,6 +35,11 @@ class SimResult:
     def steps_per_s(self) -> float:
         """Robot-steps per second."""
         return self.steps / self.wall_s
+
+    @property
+    def floor_steps_per_s(self) -> float:
+        """Robot-steps per second if only the PyBullet calls of these ticks took time."""
+        return self.steps / sum(self.timings.values())
 
     @property
     def pybullet_share(self) -> float:
@@ -98,8 +104,8 @@ def report(results: list[SimResult]) -> str:
     base = {r.mode: r.steps_per_s for r in results if r.k == 1}
     lines = [
         "| K | mode | robot-steps/s | x K=1 | PyBullet share (move / collision / rays) "
-        "| own Python+numpy |",
-        "|---|---|---|---|---|---|",
+        "| own Python+numpy | PyBullet floor, robot-steps/s | x floor |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         split = " / ".join(
@@ -109,7 +115,8 @@ def report(results: list[SimResult]) -> str:
         ratio = f"{r.steps_per_s / base[mode]:.1f}x" if mode in base else "–"
         lines.append(
             f"| {r.k} | {r.mode} | {r.steps_per_s:,.0f} | {ratio} | "
-            f"{r.pybullet_share:.0%} ({split}) | {1 - r.pybullet_share:.0%} |"
+            f"{r.pybullet_share:.0%} ({split}) | {1 - r.pybullet_share:.0%} | "
+            f"{r.floor_steps_per_s:,.0f} | {r.steps_per_s / r.floor_steps_per_s:.2f}x |"
         )
     culled = {r.k: r.steps_per_s for r in results if r.mode == "qlearning"}
     lines.append("")
