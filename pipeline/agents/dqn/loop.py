@@ -45,6 +45,7 @@ from pipeline.agents.common import (
 )
 from pipeline.agents.dqn.checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
 from pipeline.agents.dqn.config import DQNConfig
+from pipeline.agents.dqn.loss import dqn_loss
 from pipeline.agents.dqn.parts import (
     Learner,
     make_collector,
@@ -127,10 +128,13 @@ class LocalSource:
 
 
 def grad_step(learner: Learner, cfg: DQNConfig) -> float:
-    """One Adam step on a replay sample, then a soft target update; returns the loss."""
+    """One Adam step on a replay sample, then a soft target update; returns the loss.
+
+    The loss is ``DQNLoss``'s, computed as plain tensor maths (:mod:`.loss`).
+    """
     sample = learner.buffer.sample()
     sample.set(("next", "reward"), sample.get(("next", "reward")) * cfg.loss.reward_scale)
-    loss = learner.loss(sample)["loss"]
+    loss = dqn_loss(learner.net, learner.loss, sample, cfg.loss.double_dqn, cfg.loss.loss_function)
     learner.optim.zero_grad()
     loss.backward()
     torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), cfg.optim.max_grad_norm)
