@@ -1,5 +1,7 @@
 """Helpers shared by the tests (``tests/`` is on ``sys.path``: ``pythonpath`` in pyproject)."""
 
+import base64
+import json
 import os
 import signal
 import socket
@@ -74,8 +76,6 @@ def check_train_outputs(out: Path, metrics: dict, model: str, keys: tuple = ()) 
 
     Returns the saved ``metrics.json``.
     """
-    import json
-
     for name in (model, *TRAIN_OUTPUTS, "trajectories.png"):
         assert (out / name).stat().st_size > 0, name
     saved = json.loads((out / "metrics.json").read_text())
@@ -151,3 +151,84 @@ def mlflow_servers(root: Path, *options: tuple[str, ...]) -> Iterator[list[int]]
                 except OSError:
                     time.sleep(0.25)
         yield [port for _, port, _ in started]
+
+
+class Chromium:
+    """A headless Chromium that a test drives: DevTools protocol over a pipe (fds 3 and 4).
+
+    ``chromium --dump-dom`` only loads a page; this one also clicks (``js``) and waits
+    (``wait_for``) before it reads the DOM (``dom``) or saves a screenshot (``screenshot``).
+    A fresh profile each time; ``close`` stops the browser and removes it.
+    """
+
+    def __init__(self, executable: str, profile: Path, size: tuple[int, int] = (1400, 900)):
+        to_child, from_parent = os.pipe()
+        from_child, to_parent = os.pipe()
+
+        def pipe_fds() -> None:  # in the child: its DevTools pipe is fds 3 (in) and 4 (out)
+            os.dup2(to_child, 3)
+            os.dup2(to_parent, 4)
+
+        self.proc = subprocess.Popen(
+            [executable, "--headless", "--no-sandbox", "--disable-gpu",
+             f"--window-size={size[0]},{size[1]}", f"--user-data-dir={profile}",
+             "--remote-debugging-pipe", "about:blank"],
+            preexec_fn=pipe_fds, pass_fds=(3, 4), start_new_session=True,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        os.close(to_child)
+        os.close(to_parent)
+        self._out = os.fdopen(from_parent, "wb", buffering=0)
+        self._in = os.fdopen(from_child, "rb", buffering=0)
+        self._buffer, self._id = b"", 0
+        (page,) = [t for t in self.call("Target.getTargets")["targetInfos"] if t["type"] == "page"]
+        attached = self.call("Target.attachToTarget", targetId=page["targetId"], flatten=True)
+        self._session = attached["sessionId"]
+
+    def call(self, method: str, session: str | None = None, **params) -> dict:
+        """One DevTools command (on the page's session if ``session``); its result."""
+        self._id += 1
+        message = {"id": self._id, "method": method, "params": params}
+        if session:
+            message["sessionId"] = session
+        self._out.write(json.dumps(message).encode() + b"\0")
+        while True:
+            while b"\0" not in self._buffer:
+                chunk = self._in.read(1 << 16)
+                assert chunk, "chromium closed its DevTools pipe"
+                self._buffer += chunk
+            raw, self._buffer = self._buffer.split(b"\0", 1)
+            reply = json.loads(raw)
+            if reply.get("id") == self._id:
+                assert "error" not in reply, f"{method}: {reply['error']}"
+                return reply["result"]
+
+    def goto(self, url: str) -> None:
+        self.call("Page.navigate", self._session, url=url)
+
+    def js(self, expression: str):
+        """The value of a JavaScript expression in the page (asserts it did not throw)."""
+        done = self.call(
+            "Runtime.evaluate", self._session, expression=expression, returnByValue=True
+        )
+        assert "exceptionDetails" not in done, f"{expression}: {done['exceptionDetails']}"
+        return done["result"].get("value")
+
+    def wait_for(self, expression: str, timeout: float = 90) -> None:
+        """Wait until ``expression`` is truthy in the page (asserts within ``timeout`` s)."""
+        deadline = time.monotonic() + timeout
+        while not self.js(expression):
+            assert time.monotonic() < deadline, f"the page never got to: {expression}"
+            time.sleep(0.5)
+
+    def dom(self) -> str:
+        return self.js("document.documentElement.outerHTML")
+
+    def screenshot(self, path: Path) -> None:
+        shot = self.call("Page.captureScreenshot", self._session, format="png")
+        path.write_bytes(base64.b64decode(shot["data"]))
+
+    def close(self) -> None:
+        self._out.close()
+        self._in.close()
+        stop(self.proc)

@@ -3,6 +3,7 @@
 import csv
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -10,6 +11,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from support import Chromium, mlflow_servers
 
 from pipeline.config import CONF_DIR
 from pipeline.mdp.rules import RULE_NAMES as RULES
@@ -157,6 +159,66 @@ def test_every_run_in_mlflow_says_what_it_found_and_where_it_belongs(clone, firs
     assert "| MLflow run |" in index
     seed0 = [r for r in by_stage["train"] if r.data.tags["seed"] == "0"]
     assert all(f"`{r.info.run_id[:8]}`" in index for r in seed0)
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+RUN_NAMES = "Array.from(document.querySelectorAll('.ag-row a[href*=\"/runs/\"]'), a => a.textContent)"
+
+
+@pytest.mark.skipif(
+    CHROMIUM is None and not os.environ.get("CI"),
+    reason="no chromium here (CI installs Debian's package: .ci/run)",
+)
+def test_the_mlflow_ui_nests_every_stages_run_under_the_study(clone, first_repro, tmp_path):
+    """A real ``mlflow server`` on the study's mlflow.db, a real browser on its runs table.
+
+    The documented URL shows the study's parent run alone, collapsed (MLflow 3.18 keeps
+    which rows are expanded in the browser, not in the URL); one click on its expander
+    lists every stage's run beneath it, and the parent's page lists them as its child runs.
+    With ``URF_SCREENSHOTS`` set, it saves the expanded table as mlflow_study_runs.png.
+    """
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(f"sqlite:///{clone / 'mlflow.db'}")
+    (exp,) = client.search_experiments(filter_string="name = 'urf-smoke'")
+    runs = client.search_runs([exp.experiment_id], max_results=1000)
+    (parent,) = [r for r in runs if r.data.tags.get("is_parent") == "true"]
+    children = {r.info.run_name: r.data.tags["stage"] for r in runs if r is not parent}
+    shutil.copy2(clone / "mlflow.db", tmp_path / "server0.db")  # the artefacts stay in clone/
+    with mlflow_servers(tmp_path, ()) as (port,):
+        browser = Chromium(CHROMIUM, tmp_path / "profile", size=(1400, 2000))
+        try:
+            base = f"http://127.0.0.1:{port}/#/experiments/{exp.experiment_id}"
+            browser.goto(f"{base}?workflowType=machine_learning")  # the URL docs/tracking.md gives
+            browser.wait_for(f"{RUN_NAMES}.length > 0")
+            collapsed = browser.js(RUN_NAMES)
+            matching = re.search(r"(\d+)\s+matching runs", browser.js("document.body.innerText"))
+            browser.js(  # the expander in the parent's own cell
+                f"Array.from(document.querySelectorAll('.ag-row a'))"
+                f".find(a => a.textContent === {json.dumps(parent.info.run_name)})"
+                ".closest('[role=gridcell]').querySelector('button').click()"
+            )
+            browser.wait_for(f"{RUN_NAMES}.length > 1")
+            expanded = browser.js(RUN_NAMES)
+            if folder := os.environ.get("URF_SCREENSHOTS"):
+                browser.screenshot(Path(folder).resolve() / "mlflow_study_runs.png")
+            browser.goto(f"{base}/runs/{parent.info.run_id}?workflowType=machine_learning")
+            browser.wait_for(  # the list loads after the page
+                f"{json.dumps(sorted(children))}.some(name => "
+                "(document.body.innerText.split('Child runs')[1] || '').includes(name))"
+            )
+            parent_page = browser.js("document.body.innerText")
+        finally:
+            browser.close()
+    assert parent.info.run_name == "sweep study-urf-study"
+    assert collapsed == [parent.info.run_name]  # one row: the study
+    assert int(matching.group(1)) == len(runs)  # ... that holds all its runs
+    assert expanded[0] == parent.info.run_name and sorted(expanded[1:]) == sorted(children)
+    assert set(children.values()) == {"train", "extract", "retrain", "verify", "transfer", "report"}
+    for name, stage in children.items():  # every run's name begins with its stage
+        assert name == stage or name.startswith(f"{stage}-"), name
+    listed = parent_page.split("Child runs", 1)[1].split("Load more")[0]  # the newest ten
+    assert {"report", "transfer"} <= {n.strip(", \n") for n in listed.splitlines()} <= {*children, ""}
 
 
 def test_a_second_repro_runs_nothing_and_the_status_is_clean(clone, first_repro):
