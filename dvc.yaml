@@ -217,28 +217,41 @@ metrics:
   - artifacts/verify/corridor-dqn-near_obstacle-seed0/verify.json
 
 # `dvc plots show` -> dvc_plots/index.html, offline (the page and the templates: .dvc/plots/).
-# The learning curves: one plot per agent (its own step axis), a colour per run.
+# The learning curves: one plot per agent (its own step axis) over every arena and seed of
+# conf/study.yaml, a colour per run (a smaller study shows only the runs it has).
 plots:
   - learning_curves_qlearning:
-      title: "Tabular Q-learning: training success rate (seed 0)"
+      title: "Tabular Q-learning: training success rate (every arena and seed)"
       template: learning_curves
       x: step
       x_label: robot-steps
       y_label: success rate of the training episodes
       y:
         artifacts/train/obstacles-qlearning-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles-qlearning-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles-qlearning-seed2/learning_curve.csv: train/success_rate
         artifacts/train/wall_hole-qlearning-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole-qlearning-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole-qlearning-seed2/learning_curve.csv: train/success_rate
         artifacts/train/corridor-qlearning-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/corridor-qlearning-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/corridor-qlearning-seed2/learning_curve.csv: train/success_rate
   - learning_curves_dqn:
-      title: "DQN: training success rate (seed 0)"
+      title: "DQN: training success rate (every arena and seed)"
       template: learning_curves
       x: step
       x_label: robot-steps
       y_label: success rate of the training episodes
       y:
         artifacts/train/obstacles-dqn-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles-dqn-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles-dqn-seed2/learning_curve.csv: train/success_rate
         artifacts/train/wall_hole-dqn-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole-dqn-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole-dqn-seed2/learning_curve.csv: train/success_rate
         artifacts/train/corridor-dqn-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/corridor-dqn-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/corridor-dqn-seed2/learning_curve.csv: train/success_rate
   - agreement:
       title: "Hypothesis 2: learned agreement of pi_M' with pi_M (visited skill states)"
       template: agreement        # .dvc/plots/agreement.json: labels in full

@@ -97,7 +97,7 @@ def plots_repo(tmp_path_factory) -> Path:
     for i, name in enumerate(sorted(data)):
         if name.endswith("learning_curve.csv"):
             steps = 300_000 if "-dqn-" in name else 1_000_000
-            write_learning_curve(root / name, steps, power=0.5 + 0.5 * (i % 3))
+            write_learning_curve(root / name, steps, power=0.5 + 0.25 * (i % 9))
         else:
             write_agreement(root / name)
     for name in images:
@@ -163,7 +163,7 @@ def test_every_vega_plot_of_dvc_yaml_is_on_the_page(page):
     assert page.read_text(encoding="utf-8").count("vegaEmbed('#") == vega_plot_count()
 
 
-def test_the_learning_curves_are_one_plot_per_agent_over_that_agents_runs():
+def test_the_learning_curves_are_one_plot_per_agent_over_every_arena_and_seed_of_the_study():
     study = yaml.safe_load((CONF_DIR / "study.yaml").read_text())
     plots = {
         name: definition
@@ -173,11 +173,12 @@ def test_the_learning_curves_are_one_plot_per_agent_over_that_agents_runs():
     }
     for agent in study["agents"]:
         curves = plots[f"learning_curves_{agent}"]
-        runs = [train_dir(arena, agent, study["seed"]) for arena in study["arenas"]]
+        runs = [train_dir(a, agent, seed) for a in study["arenas"] for seed in study["seeds"]]
         assert curves["y"] == {
             f"{run.as_posix()}/learning_curve.csv": "train/success_rate" for run in runs
         }
         assert curves["template"] == "learning_curves"  # a colour per run: .dvc/plots/
+        assert "seed 0" not in curves["title"]  # it draws them all
 
 
 def plot_dom(dom: str, plot: str) -> str:
@@ -263,7 +264,7 @@ def test_the_learning_curves_draw_each_run_of_the_agent_as_one_line_in_its_own_c
     study = yaml.safe_load((CONF_DIR / "study.yaml").read_text())
     for agent in study["agents"]:
         colours = line_colours(plot_dom(drawn, f"learning_curves_{agent}"))
-        runs = {train_dir(arena, agent, study["seed"]).name for arena in study["arenas"]}
+        runs = {train_dir(a, agent, s).name for a in study["arenas"] for s in study["seeds"]}
         assert set(colours) == runs
         assert all(len(lines) == 1 for lines in colours.values())
         assert len({lines[0] for lines in colours.values()}) == len(runs)
