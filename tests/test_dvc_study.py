@@ -162,7 +162,9 @@ def test_every_run_in_mlflow_says_what_it_found_and_where_it_belongs(clone, firs
 
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-RUN_NAMES = "Array.from(document.querySelectorAll('.ag-row a[href*=\"/runs/\"]'), a => a.textContent)"
+RUN_NAMES = (  # the run names in the table's rows, top to bottom
+    "Array.from(document.querySelectorAll('.ag-row a[href*=\"/runs/\"]'), a => a.textContent)"
+)
 
 
 @pytest.mark.skipif(
@@ -198,7 +200,7 @@ def test_the_mlflow_ui_nests_every_stages_run_under_the_study(clone, first_repro
                 f".find(a => a.textContent === {json.dumps(parent.info.run_name)})"
                 ".closest('[role=gridcell]').querySelector('button').click()"
             )
-            browser.wait_for(f"{RUN_NAMES}.length > 1")
+            browser.wait_for(f"{RUN_NAMES}.length >= {len(runs)}")
             expanded = browser.js(RUN_NAMES)
             if folder := os.environ.get("URF_SCREENSHOTS"):
                 browser.screenshot(Path(folder).resolve() / "mlflow_study_runs.png")
@@ -218,7 +220,8 @@ def test_the_mlflow_ui_nests_every_stages_run_under_the_study(clone, first_repro
     for name, stage in children.items():  # every run's name begins with its stage
         assert name == stage or name.startswith(f"{stage}-"), name
     listed = parent_page.split("Child runs", 1)[1].split("Load more")[0]  # the newest ten
-    assert {"report", "transfer"} <= {n.strip(", \n") for n in listed.splitlines()} <= {*children, ""}
+    names = {line.strip(", ") for line in listed.splitlines()} - {""}
+    assert {"report", "transfer"} <= names <= set(children)
 
 
 def test_a_second_repro_runs_nothing_and_the_status_is_clean(clone, first_repro):
