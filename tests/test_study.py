@@ -83,7 +83,9 @@ def test_dvc_yaml_runs_every_case_of_the_study_into_the_study_paths(dvc_stages):
         **{f"train@{a}-{g}-{s}": train_dir(a, g, s) for a, g, s in runs},
         **{f"extract@{a}-{g}-{k}-{s}": extract_dir(a, g, k, s) for a, g, k, s in cases},
         **{
-            f"retrain@{a}-{g}-{k}-{s}": [retrain_dir(a, g, k, r, s) for r in ("paper", "exit_value")]
+            f"retrain@{a}-{g}-{k}-{s}": [
+                retrain_dir(a, g, k, r, s) for r in ("paper", "exit_value")
+            ]
             for a, g, k, s in cases
         },
         **{
