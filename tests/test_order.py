@@ -1,0 +1,136 @@
+"""The partial order over environments, from hand-made per-start successes, and the stage.
+
+``success[trained_in][evaluated_in]`` lists one boolean array per seed: ``rates`` builds it
+from success rates (the first ``round(rate * n)`` starts succeed, so two policies with the
+same rate agree start by start and paired differences are exact).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from pipeline.order import OrderSettings, closure, hasse_edges, levels, partial_order
+
+STARTS, SEEDS = 200, 3
+SETTINGS = OrderSettings(margin=0.05, confidence=0.9, replicates=500, seed=0)
+
+
+def rates(matrix: dict[str, dict[str, float | list[float]]]) -> dict:
+    """Per-start successes from success rates (one rate, or one per seed)."""
+
+    def runs(rate):
+        per_seed = rate if isinstance(rate, list) else [rate] * SEEDS
+        return [np.arange(STARTS) < round(r * STARTS) for r in per_seed]
+
+    return {a: {b: runs(r) for b, r in row.items()} for a, row in matrix.items()}
+
+
+CHAIN = rates(  # A's policy is as good as anyone's everywhere; B's as good as C's in C
+    {
+        "A": {"A": 1.0, "B": 1.0, "C": 1.0},
+        "B": {"A": 0.2, "B": 1.0, "C": 1.0},
+        "C": {"A": 0.1, "B": 0.3, "C": 1.0},
+    }
+)
+
+
+def test_a_chain_gives_the_covering_edges_only():
+    order = partial_order(CHAIN, SETTINGS)
+    assert order.classes == [["A"], ["B"], ["C"]]
+    assert [(order.classes[u], order.classes[v]) for u, v in order.hasse] == [
+        (["A"], ["B"]),
+        (["B"], ["C"]),
+    ]  # A ⪰ C is measured too, but B lies between them: no A-C edge
+    assert order.comparison("A", "C").at_least and order.verdict("A", "C") == "A ⪰ C"
+    assert order.incomparable == [] and order.implied == []
+    assert levels(3, order.hasse) == [0, 1, 2]
+
+
+def test_a_pair_where_each_fails_in_the_others_arena_is_incomparable():
+    order = partial_order(rates({"X": {"X": 1.0, "Y": 0.1}, "Y": {"X": 0.0, "Y": 0.95}}), SETTINGS)
+    assert order.verdict("X", "Y") == "incomparable"
+    assert order.incomparable == [("X", "Y")] and order.hasse == []
+    assert order.classes == [["X"], ["Y"]]
+    c = order.comparison("X", "Y")
+    assert c.d == pytest.approx(0.1 - 0.95) and c.lo <= c.d <= c.hi and not c.at_least
+
+
+def test_losses_within_the_margin_make_two_arenas_equivalent():
+    # each policy fails in the other's arena on 3 % more starts than its own policy
+    order = partial_order(rates({"X": {"X": 1.0, "Y": 0.95}, "Y": {"X": 0.97, "Y": 0.98}}), SETTINGS)
+    assert order.verdict("X", "Y") == "X ~ Y"
+    assert order.classes == [["X", "Y"]] and order.hasse == [] and order.incomparable == []
+
+
+def test_a_larger_margin_or_a_lower_confidence_orders_more_pairs():
+    # one seed of Y's policy loses 10 % in X, the others 2 %: the CI over seeds is wide
+    success = rates({"X": {"X": 1.0, "Y": 0.0}, "Y": {"X": [0.98, 0.98, 0.90], "Y": 1.0}})
+
+    def y_over_x(**change):
+        settings = OrderSettings(**{**vars(SETTINGS), **change})
+        return partial_order(success, settings).comparison("Y", "X")
+
+    base = y_over_x()
+    assert not base.at_least and base.lo < -0.05
+    assert y_over_x(margin=0.15).at_least  # a loss of 0.15 counts as no worse
+    assert y_over_x(confidence=0.5).lo > base.lo  # a narrower CI: the lower bound rises
+    assert y_over_x(confidence=0.99).lo <= base.lo
+    assert not y_over_x(margin=0.0, confidence=0.5).at_least  # it does lose on average
+    assert y_over_x(margin=0.0).d == pytest.approx(-(0.02 + 0.02 + 0.10) / 3)
+
+
+def test_a_relation_that_is_not_transitive_is_closed_and_says_so():
+    # A ⪰ B and B ⪰ C are measured, A ⪰ C is not (A's policy loses 8 % in C)
+    success = rates(
+        {
+            "A": {"A": 1.0, "B": 0.97, "C": 0.92},
+            "B": {"A": 0.0, "B": 1.0, "C": 0.97},
+            "C": {"A": 0.0, "B": 0.0, "C": 1.0},
+        }
+    )
+    order = partial_order(success, SETTINGS)
+    assert not order.comparison("A", "C").at_least
+    assert order.implied == [("A", "C")]
+    assert [(order.classes[u][0], order.classes[v][0]) for u, v in order.hasse] == [
+        ("A", "B"),
+        ("B", "C"),
+    ]
+
+
+def test_closure_and_reduction_of_small_relations():
+    r = np.array([[0, 1, 0], [0, 0, 1], [0, 0, 0]], bool)
+    assert closure(r)[0, 2] and closure(r).diagonal().all() and not closure(r)[2, 0]
+    above = np.array([[0, 1, 1], [0, 0, 1], [0, 0, 0]], bool)
+    assert hasse_edges(above) == [(0, 1), (1, 2)]
+
+
+def test_order_json_lists_every_pair_with_its_numbers():
+    record = partial_order(CHAIN, SETTINGS).to_json()
+    json.dumps(record)  # serialisable as it is
+    assert len(record["comparisons"]) == 6 and len(record["pairs"]) == 3
+    ab = record["pairs"][0]
+    assert ab["verdict"] == "A ⪰ B" and set(ab["A in B"]) == {"teacher", "arena", "d", "lo", "hi", "at_least"}
+    assert record["hasse"] == [{"upper": ["A"], "lower": ["B"]}, {"upper": ["B"], "lower": ["C"]}]
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"margin": -0.1}, "order.margin must be in"),
+        ({"confidence": 1.0}, "order.confidence must be in"),
+        ({"replicates": 10}, "order.replicates must be >= 100"),
+    ],
+)
+def test_settings_refuse_values_that_mean_nothing(change, message):
+    with pytest.raises(ValueError, match=message):
+        OrderSettings(**{**vars(SETTINGS), **change})
+
+
+def test_successes_with_missing_cells_or_seeds_are_refused():
+    with pytest.raises(ValueError, match="was not evaluated in"):
+        partial_order({"X": {"X": [np.ones(5, bool)]}, "Y": {"Y": [np.ones(5, bool)]}}, SETTINGS)
+    uneven = rates({"X": {"X": 1.0, "Y": 0.5}, "Y": {"X": 0.5, "Y": 1.0}})
+    uneven["X"]["Y"] = uneven["X"]["Y"][:2]
+    with pytest.raises(ValueError, match="seeds"):
+        partial_order(uneven, SETTINGS)
