@@ -1,8 +1,9 @@
 # The transfer matrix: the greedy policy trained in arena i, evaluated in arena j.
 #   python -m pipeline.stages.transfer
-# Sources: the policies of the study (conf/study.yaml: arenas x agents) under artifacts/train.
+# Sources: the policies of the study (conf/study.yaml: arenas x agents x seeds) under
+# artifacts/train. Also writes the partial order over the study's arenas (order.json, order.png).
 defaults:
-  - study_stage_schema        # pipeline/schema.py: types and keys
+  - transfer_schema        # pipeline/schema.py: types and keys
   - study@study            # conf/study.yaml: arenas, agents, seed
   - tracking: local
   - _self_
@@ -15,6 +16,12 @@ out_dir: ${urf.out_dir:transfer}
 eval:                        # the same starts as train's evaluation (conf/config.yaml)
   episodes: 200
   seed: 12345
+
+order:                       # A >= B: pi_A in B no worse than pi_B (pipeline/order.py, docs/order.md)
+  margin: 0.05               # a loss of success up to this still counts as "no worse"
+  confidence: 0.9            # two-sided bootstrap CI: its lower bound must be >= -margin
+  replicates: 2000           # bootstrap replicates (seeds, then starts, resampled)
+  seed: 0                    # of the bootstrap
 
 hydra:
   run:

@@ -62,6 +62,8 @@ class OrderSettings:  # not frozen: it is also the schema of its config block
             raise ValueError(f"order.confidence must be in (0, 1), got {self.confidence}")
         if self.replicates < 100:
             raise ValueError(f"order.replicates must be >= 100, got {self.replicates}")
+        if self.seed < 0:
+            raise ValueError(f"order.seed must be >= 0, got {self.seed}")
 
 
 @dataclass(frozen=True)
@@ -106,7 +108,8 @@ class Order:
     def to_json(self) -> dict:
         """``order.json``'s record of one agent."""
         pairs = [
-            {"verdict": self.verdict(a, b), f"{a} in {b}": asdict(self.comparison(a, b)),
+            {"arenas": [a, b], "verdict": self.verdict(a, b),
+             f"{a} in {b}": asdict(self.comparison(a, b)),
              f"{b} in {a}": asdict(self.comparison(b, a))}
             for i, a in enumerate(self.arenas)
             for b in self.arenas[i + 1 :]
@@ -119,9 +122,7 @@ class Order:
             "comparisons": [asdict(c) for c in self.comparisons],
             "pairs": pairs,
             "classes": self.classes,
-            "hasse": [
-                {"upper": self.classes[u], "lower": self.classes[v]} for u, v in self.hasse
-            ],
+            "hasse": [{"upper": self.classes[u], "lower": self.classes[v]} for u, v in self.hasse],
             "incomparable": [list(p) for p in self.incomparable],
             "implied": [list(p) for p in self.implied],
         }
@@ -204,9 +205,7 @@ def partial_order(success: Successes, settings: OrderSettings) -> Order:
     """
     arenas = ordered_arenas(success)
     rng = np.random.default_rng(settings.seed)
-    comparisons = [
-        compare(success, a, b, settings, rng) for a in arenas for b in arenas if a != b
-    ]
+    comparisons = [compare(success, a, b, settings, rng) for a in arenas for b in arenas if a != b]
     index = {a: i for i, a in enumerate(arenas)}
     measured = np.zeros((len(arenas),) * 2, bool)
     for c in comparisons:

@@ -10,7 +10,6 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
 
 from pipeline.arena.layout import Layout, Wall  # noqa: E402
-from pipeline.order import Comparison, Order, levels  # noqa: E402
 
 #: The widest a report figure is drawn, in inches: 1,344 px at the 120 dpi of
 #: :func:`pipeline.io.save_figure`, so a page or screen 1,400 px wide shows it whole.
@@ -170,65 +169,4 @@ def transfer_figure(
             ax.set_ylabel("trained in")
         ax.set_title(f"{agent}: success rate ({episodes} starts)", fontsize=9)
     fig.colorbar(image, ax=axes[0].tolist(), shrink=0.8)
-    return fig
-
-
-def edge_label(c: Comparison, implied: bool) -> str:
-    """``d [lo, hi]`` of a comparison, two decimals (``implied`` when not measured as ⪰)."""
-    return f"{c.d:+.2f} [{c.lo:+.2f}, {c.hi:+.2f}]" + (" (implied)" if implied else "")
-
-
-def order_figure(orders: Mapping[str, Order]) -> plt.Figure:
-    """Hasse diagrams, one per agent: environments that teach at least as well drawn higher.
-
-    A solid arrow runs from a class to each class it covers, labelled with the paired
-    difference ``d [CI]`` of the upper class's policy in the lower class's arena (the first
-    member of each); a dashed grey line joins an incomparable pair, listed under the panel
-    with both directions' numbers.
-    """
-    agents = list(orders)
-    width = min(MAX_WIDTH_IN, 0.5 + 4.6 * len(agents))
-    fig, axes = plt.subplots(
-        1, len(agents), figsize=(width, 4.8), squeeze=False, layout="constrained"
-    )
-    for ax, agent in zip(axes[0], agents, strict=True):
-        order = orders[agent]
-        rows = levels(len(order.classes), order.hasse)
-        xy = {}
-        for row in sorted(set(rows)):
-            members = [k for k, r in enumerate(rows) if r == row]
-            for n, k in enumerate(members):
-                xy[k] = ((n + 1) / (len(members) + 1), 1 - (row + 0.5) / (max(rows) + 1))
-        where = {a: k for k, cls in enumerate(order.classes) for a in cls}
-        for a, b in order.incomparable:
-            (x0, y0), (x1, y1) = xy[where[a]], xy[where[b]]
-            ax.plot([x0, x1], [y0, y1], ls="--", color="0.6", lw=1, zorder=1)
-        for upper, lower in order.hasse:
-            a, b = order.classes[upper][0], order.classes[lower][0]
-            (x0, y0), (x1, y1) = xy[upper], xy[lower]
-            ax.annotate(
-                "", (x1, y1 + 0.06), (x0, y0 - 0.06),
-                arrowprops={"arrowstyle": "-|>", "color": "tab:blue", "lw": 1.5},
-            )  # fmt: skip
-            label = edge_label(order.comparison(a, b), (a, b) in order.implied)
-            ax.text((x0 + x1) / 2, (y0 + y1) / 2, label, fontsize=7, ha="center",
-                    va="center", bbox={"fc": "white", "ec": "none", "alpha": 0.85})  # fmt: skip
-        for k, cls in enumerate(order.classes):
-            ax.text(*xy[k], " ~ ".join(cls), ha="center", va="center", fontsize=9, zorder=3,
-                    bbox={"boxstyle": "round", "fc": "lightyellow", "ec": "black"})  # fmt: skip
-        notes = [
-            f"{a} | {b}: {a} in {b} {edge_label(order.comparison(a, b), False)}, "
-            f"{b} in {a} {edge_label(order.comparison(b, a), False)}"
-            for a, b in order.incomparable
-        ]
-        ax.text(0.0, -0.02, "\n".join(["incomparable (dashed):", *notes] if notes else []),
-                transform=ax.transAxes, fontsize=6.5, va="top")  # fmt: skip
-        ax.set_xlim(0, 1)
-        ax.set_ylim(0, 1)
-        ax.set_axis_off()
-        ax.set_title(
-            f"{agent}: A above B when pi_A in B >= pi_B - {order.margin:g}\n"
-            f"({order.confidence:.0%} CI lower bound, {order.seeds} seeds; edge: d [CI])",
-            fontsize=9,
-        )
     return fig

@@ -11,7 +11,7 @@ Imported for its side effect: :func:`register` stores the schemas in Hydra's Con
 ``agent_<name>_schema`` for each built-in agent: its own config dataclass, declared once in
 its package; ``conf/agent/<name>.yaml`` names it as ``/agent_<name>_schema@_here_``, so
 ``--help`` does not list it as an ``agent=`` option). Blocks that a component reads as a
-dataclass of its own (``h2``, ``verdict``) use that dataclass as their schema.
+dataclass of its own (``h2``, ``verdict``, ``order``) use that dataclass as their schema.
 """
 
 import math
@@ -23,6 +23,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from pipeline.agents import registry
+from pipeline.order import OrderSettings
 from pipeline.skills.h2 import H2Settings
 from pipeline.skills.verdict import Thresholds
 
@@ -225,6 +226,13 @@ class StudyStageSchema:
     out_dir: str = MISSING
 
 
+@dataclass
+class TransferSchema(StudyStageSchema):
+    """``conf/transfer.yaml``: a stage over the study, and the settings of its order."""
+
+    order: OrderSettings = field(default_factory=OrderSettings)
+
+
 #: The primary-config schema of each stage (``<name>_schema`` in the defaults list).
 STAGE_SCHEMAS = {
     "config": ConfigSchema,
@@ -232,6 +240,7 @@ STAGE_SCHEMAS = {
     "retrain": RetrainSchema,
     "verify": VerifySchema,
     "study_stage": StudyStageSchema,
+    "transfer": TransferSchema,
 }
 
 

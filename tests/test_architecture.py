@@ -20,6 +20,8 @@ LAYERS = [
     (
         "pipeline.report",
         "pipeline.h2_report",
+        "pipeline.order",
+        "pipeline.order_report",
         "pipeline.sweep",
         "pipeline.bench",
         "pipeline.schema",

@@ -58,7 +58,8 @@ def test_a_pair_where_each_fails_in_the_others_arena_is_incomparable():
 
 def test_losses_within_the_margin_make_two_arenas_equivalent():
     # each policy fails in the other's arena on 3 % more starts than its own policy
-    order = partial_order(rates({"X": {"X": 1.0, "Y": 0.95}, "Y": {"X": 0.97, "Y": 0.98}}), SETTINGS)
+    success = rates({"X": {"X": 1.0, "Y": 0.95}, "Y": {"X": 0.97, "Y": 0.98}})
+    order = partial_order(success, SETTINGS)
     assert order.verdict("X", "Y") == "X ~ Y"
     assert order.classes == [["X", "Y"]] and order.hasse == [] and order.incomparable == []
 
@@ -110,7 +111,8 @@ def test_order_json_lists_every_pair_with_its_numbers():
     json.dumps(record)  # serialisable as it is
     assert len(record["comparisons"]) == 6 and len(record["pairs"]) == 3
     ab = record["pairs"][0]
-    assert ab["verdict"] == "A ⪰ B" and set(ab["A in B"]) == {"teacher", "arena", "d", "lo", "hi", "at_least"}
+    assert ab["verdict"] == "A ⪰ B"
+    assert set(ab["A in B"]) == {"teacher", "arena", "d", "lo", "hi", "at_least"}
     assert record["hasse"] == [{"upper": ["A"], "lower": ["B"]}, {"upper": ["B"], "lower": ["C"]}]
 
 

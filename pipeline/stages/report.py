@@ -4,8 +4,9 @@ Reads the artefacts of the study (``conf/study.yaml``) and writes into ``out_dir
 (``reports/``): ``index.md`` (the numbers and the figures, in the paper's order; also as
 ``index.html``, one page with the figures embedded, which MLflow's viewer shows as a page),
 ``fig1_arenas.png``, ``fig2_trajectories.png``, ``fig3_skill_rf.png``, ``learning_curves.png``,
-``agreement.png`` (+ ``agreement.csv`` for ``dvc plots``), ``transfer.png`` and
-``summary.json``. Runs no simulation; a missing artefact names the stage to run.
+``agreement.png`` (+ ``agreement.csv`` for ``dvc plots``), ``transfer.png``, ``order.png``
+(the partial order over the arenas) and ``summary.json``. Runs no simulation; a missing
+artefact names the stage to run.
 """
 
 import logging
@@ -33,6 +34,7 @@ from pipeline.h2_report import (
 )
 from pipeline.io import atomic_path, save_csv, save_figure, save_json, save_text
 from pipeline.mdp.rules import RULE_NAMES
+from pipeline.order_report import order_table
 from pipeline.report import (
     AGREEMENT_BARS,
     agreement_figure,
@@ -79,6 +81,7 @@ def gather(cfg: DictConfig) -> dict[str, Any]:
             c: read_exits(extract_dir(*c, s.seed, root) / "skill_rf.npz", RULE_NAMES) for c in cases
         },
         "transfer": read_json(transfer_dir(root) / "transfer.json"),
+        "order": read_json(transfer_dir(root) / "order.json"),
         "runs": {stage: stage_runs(cfg.tracking, stage) for stage in ("train", "verify")},
     }
 
@@ -232,6 +235,21 @@ def index_md(
             "",
             "![transfer](transfer.png)",
             "",
+            "## Which environment teaches what",
+            "",
+            "Arena A is at least as good a teacher as B (A ⪰ B) when the policy trained in A "
+            "succeeds in B no worse than B's own policy: the paired difference d of success "
+            "on B's evaluation starts (A's policy - B's, seed by seed), with its bootstrap CI "
+            "over seeds and starts, has its lower bound >= -margin (`order` in "
+            "`conf/transfer.yaml`). Both ways: equivalent; neither: incomparable, each arena "
+            "teaches something the other does not (or the data cannot tell). In the Hasse "
+            "diagram a higher arena teaches all a lower one does; dashed: incomparable. How "
+            "to read it: docs/order.md.",
+            "",
+            order_table(data["order"]),
+            "",
+            "![order](order.png)",
+            "",
         ]
     )
 
@@ -269,8 +287,9 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     )
     save_figure(out / "agreement.png", agreement_figure(h2_rows))
     save_csv(out / "agreement.csv", h2_rows)
-    with atomic_path(out / "transfer.png") as tmp:
-        shutil.copyfile(transfer_dir(root) / "transfer.png", tmp)
+    for name in ("transfer.png", "order.png"):
+        with atomic_path(out / name) as tmp:
+            shutil.copyfile(transfer_dir(root) / name, tmp)
     summary = {
         **{
             f"h1/{a}/{g}/success_rate": m["eval/success_rate"]

@@ -1,11 +1,19 @@
 """The transfer matrix: ``python -m pipeline.stages.transfer``.
 
 Evaluates the greedy policy trained in arena i (the train stage's ``out_dir``) in arena j,
-for every agent and pair of the study (``conf/study.yaml``), from the same fixed starts as
-the train stage's own evaluation. The diagonal repeats the train stage's
+for every agent, pair and training seed of the study (``conf/study.yaml``), from the same
+fixed starts as the train stage's own evaluation. The diagonal repeats the train stage's
 ``eval/success_rate``; off the diagonal it shows which skills carry over to other arenas.
-Writes into ``out_dir``: ``transfer.json`` (``{agent: {trained_in: {evaluated_in: rate}}}``),
-``transfer.csv`` (one row per agent x pair) and ``transfer.png`` (heat maps).
+Writes into ``out_dir``:
+
+* ``transfer.json`` (``{agent: {trained_in: {evaluated_in: rate}}}``), ``transfer.csv``
+  (one row per agent x pair), ``transfer.png`` (heat maps) and ``metrics.json``: the
+  study's ``seed``, the seed of the tables;
+* ``transfer_starts.npz``: every seed's per-start successes, ``success_<agent>`` of shape
+  (trained in, evaluated in, seed, start), the axes' names in its ``meta``;
+* ``order.json`` and ``order.png``: the partial order over the study's arenas
+  (:mod:`pipeline.order`, settings ``order`` of ``conf/transfer.yaml``), per agent. An
+  ``extra_targets`` arena has no policy of its own, so it is evaluated but not ordered.
 """
 
 import logging
@@ -18,9 +26,11 @@ from omegaconf import DictConfig
 
 from pipeline.agents import registry
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
-from pipeline.arena.evaluate import evaluate
-from pipeline.config import load_group
-from pipeline.io import save_csv, save_figure, save_json
+from pipeline.arena.evaluate import Evaluation, evaluate
+from pipeline.config import load_group, structured
+from pipeline.io import save_csv, save_figure, save_json, save_npz
+from pipeline.order import Order, OrderSettings, Successes, partial_order
+from pipeline.order_report import order_figure
 from pipeline.plots import transfer_figure
 from pipeline.stages import cli, run_or_exit, tracked_stage
 from pipeline.study import train_dir
@@ -51,23 +61,32 @@ def same_robot(policies: dict[tuple[str, str], tuple[Any, dict[str, Any]]]) -> N
                 )
 
 
-def transfer_rows(cfg: DictConfig) -> list[dict[str, Any]]:
-    """One row per agent x trained-in x evaluated-in: success rate and mean steps."""
+Key = tuple[str, str, str, int]  # agent, trained in, evaluated in, seed
+
+
+def evaluated_seeds(cfg: DictConfig) -> list[int]:
+    """Every training seed of the study (``seeds``), and the tables' ``seed`` if not among them."""
+    seeds = [int(s) for s in cfg.study.seeds]
+    return seeds + [int(cfg.study.seed)] * (int(cfg.study.seed) not in seeds)
+
+
+def evaluate_policies(cfg: DictConfig) -> dict[Key, Evaluation]:
+    """Every policy of the study (agent x arena x seed) from the fixed starts of every target."""
     sources = {
-        (agent, arena): train_dir(arena, agent, int(cfg.study.seed), Path(cfg.artifacts))
+        (agent, arena, seed): train_dir(arena, agent, seed, Path(cfg.artifacts))
         for agent in cfg.study.agents
         for arena in cfg.study.arenas
+        for seed in evaluated_seeds(cfg)
     }
     arenas = {name: load_group("arena", name) for name in targets(cfg)}  # unknown: fail now
     policies = {  # missing: fail now
-        (agent, arena): registry.load_model(registry.get(agent), path)
-        for (agent, arena), path in sources.items()
+        key: registry.load_model(registry.get(key[0]), path) for key, path in sources.items()
     }
     same_robot(policies)
     batches: dict[str, tuple[ArenaBatch, np.ndarray]] = {}  # per target: batch, its starts
-    rows = []
+    out = {}
     try:
-        for (agent, trained_in), (policy, meta) in policies.items():
+        for (agent, trained_in, seed), (policy, meta) in policies.items():
             for evaluated_in, spec in arenas.items():
                 if evaluated_in not in batches:
                     batch = make_arena_batch(spec, robot=meta["robot"], rf=meta["rf"])
@@ -77,26 +96,72 @@ def transfer_rows(cfg: DictConfig) -> list[dict[str, Any]]:
                     batches[evaluated_in] = batch, starts
                 batch, starts = batches[evaluated_in]
                 ev = evaluate(batch, policy.act, starts, record=0)
-                rows.append(
-                    {
-                        "agent": agent,
-                        "trained_in": trained_in,
-                        "evaluated_in": evaluated_in,
-                        "success_rate": float(ev.success.mean()),
-                        "mean_steps": float(ev.steps.mean()),
-                    }
-                )
+                out[agent, trained_in, evaluated_in, seed] = ev
                 log.info(
-                    "%s trained in %s, evaluated in %s: success %.3f",
+                    "%s trained in %s (seed %d), evaluated in %s: success %.3f",
                     agent,
                     trained_in,
+                    seed,
                     evaluated_in,
-                    rows[-1]["success_rate"],
+                    ev.success.mean(),
                 )
     finally:
         for batch, _ in batches.values():
             batch.close()
-    return rows
+    return out
+
+
+def transfer_rows(evaluations: dict[Key, Evaluation], seed: int) -> list[dict[str, Any]]:
+    """One row per agent x trained-in x evaluated-in of ``seed``: success rate and mean steps."""
+    return [
+        {
+            "agent": agent,
+            "trained_in": trained_in,
+            "evaluated_in": evaluated_in,
+            "success_rate": float(ev.success.mean()),
+            "mean_steps": float(ev.steps.mean()),
+        }
+        for (agent, trained_in, evaluated_in, s), ev in evaluations.items()
+        if s == seed
+    ]
+
+
+def start_successes(
+    evaluations: dict[Key, Evaluation], cfg: DictConfig
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """``transfer_starts.npz``: per agent, success (trained in, evaluated in, seed, start)."""
+    trained, evaluated, seeds = list(cfg.study.arenas), targets(cfg), list(cfg.study.seeds)
+    meta = {
+        "axes": ["trained_in", "evaluated_in", "seed", "start"],
+        "trained_in": trained,
+        "evaluated_in": evaluated,
+        "seeds": [int(s) for s in seeds],
+        "eval": {"episodes": int(cfg.eval.episodes), "seed": int(cfg.eval.seed)},
+    }
+    arrays = {
+        f"success_{agent}": np.array(
+            [
+                [[evaluations[agent, a, b, int(s)].success for s in seeds] for b in evaluated]
+                for a in trained
+            ]
+        )  # fmt: skip
+        for agent in cfg.study.agents
+    }
+    return meta, arrays
+
+
+def successes(meta: dict[str, Any], success: np.ndarray) -> Successes:
+    """One agent's array of :func:`start_successes` as the order's input: trained arenas only."""
+    trained, evaluated = meta["trained_in"], meta["evaluated_in"]
+    return {
+        a: {b: list(success[i, evaluated.index(b)]) for b in trained if b in evaluated}
+        for i, a in enumerate(trained)
+    }
+
+
+def order_record(meta: dict[str, Any], success: np.ndarray, settings: OrderSettings) -> Order:
+    """The partial order of one agent over the study's arenas (every seed)."""
+    return partial_order(successes(meta, success), settings)
 
 
 def nested(rows: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]:
@@ -110,10 +175,30 @@ def nested(rows: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]
 
 
 def run(cfg: DictConfig) -> dict[str, Any]:
-    """Evaluate every policy of the study in every target arena and write the matrix."""
-    rows = transfer_rows(cfg)
+    """Evaluate every policy of the study in every target arena; write the matrix and order."""
+    settings = structured(OrderSettings, cfg.order, "order")  # bad values: refused now
+    evaluations = evaluate_policies(cfg)
+    rows = transfer_rows(evaluations, int(cfg.study.seed))
     matrix = nested(rows)
     out = Path(cfg.out_dir)
+    meta, arrays = start_successes(evaluations, cfg)
+    save_npz(out / "transfer_starts.npz", meta, **arrays)
+    orders = {a: order_record(meta, arrays[f"success_{a}"], settings) for a in cfg.study.agents}
+    unordered = [b for b in targets(cfg) if b not in cfg.study.arenas]
+    save_json(
+        out / "order.json",
+        {
+            agent: {
+                **order.to_json(),
+                "unordered_targets": {
+                    b: f"no policy trained in {b}: add it to conf/study.yaml arenas to order it"
+                    for b in unordered
+                },
+            }
+            for agent, order in orders.items()
+        },
+    )
+    save_figure(out / "order.png", order_figure(orders))
     save_csv(out / "transfer.csv", rows)
     save_figure(
         out / "transfer.png",
