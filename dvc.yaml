@@ -152,13 +152,16 @@ stages:
     outs:
       - artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
 
-  transfer:                  # every policy of the study evaluated in every arena
+  transfer:                  # every policy (every seed) in every arena; the order over arenas
     cmd: >-
       python -m pipeline.stages.transfer experiment=${experiment} tracking.sweep_id=study-${name}
       out_dir=artifacts/transfer
     deps:
       - pipeline/stages/transfer.py
       - pipeline/study.py
+      - pipeline/order.py
+      - pipeline/order_report.py   # order.png
+      - pipeline/plots.py
       - pipeline/agents
       - pipeline/arena
       - pipeline/skills
@@ -172,7 +175,7 @@ stages:
     outs:
       - artifacts/transfer
 
-  report:                    # reports/index.md: Fig. 1-3, tables, transfer matrix, H2 verdict
+  report:                    # reports/index.md: Fig. 1-3, tables, transfer matrix, order, H2 verdict
     cmd: >-
       python -m pipeline.stages.report experiment=${experiment} tracking.sweep_id=study-${name}
       out_dir=reports
@@ -180,6 +183,7 @@ stages:
       - pipeline/stages/report.py
       - pipeline/report.py
       - pipeline/h2_report.py
+      - pipeline/order_report.py   # the order's table
       - pipeline/skills/verdict.py
       - pipeline/skills/figures.py
       - pipeline/skills/stats.py
@@ -263,3 +267,4 @@ plots:
   - reports/fig2_trajectories.png
   - reports/fig3_skill_rf.png
   - reports/transfer.png
+  - reports/order.png

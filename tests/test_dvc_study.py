@@ -78,7 +78,15 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
     index = (clone / "reports/index.md").read_text()
     page = (clone / "reports/index.html").read_text()
     assert "data:image/png;base64," in page and 'src="fig1_arenas.png"' not in page
-    for figure in ("fig1_arenas", "fig2_trajectories", "fig3_skill_rf", "transfer", "agreement"):
+    figures = (
+        "fig1_arenas",
+        "fig2_trajectories",
+        "fig3_skill_rf",
+        "transfer",
+        "agreement",
+        "order",
+    )
+    for figure in figures:
         assert f"({figure}.png)" in index and (clone / f"reports/{figure}.png").is_file()
     summary = json.loads((clone / "reports/summary.json").read_text())
     assert set(summary) >= {f"h1/{a}/qlearning/success_rate" for a in ARENAS}
@@ -99,6 +107,9 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
     assert set(transfer) == set(AGENTS)
     assert set(transfer["dqn"]) == set(ARENAS)
     assert set(transfer["dqn"]["obstacles"]) == {*ARENAS, "open"}
+    order = json.loads((clone / "artifacts/transfer/order.json").read_text())
+    assert set(order) == set(AGENTS) and "## Which environment teaches what" in index
+    assert order["dqn"]["arenas"] == ARENAS and order["dqn"]["seeds"] == len(SEEDS)
 
 
 def test_the_transfer_diagonal_repeats_each_policys_own_evaluation(clone, first_repro):

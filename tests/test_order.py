@@ -6,9 +6,12 @@ same rate agree start by start and paired differences are exact).
 """
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
+from support import compose_config
 
 from pipeline.order import OrderSettings, closure, hasse_edges, levels, partial_order
 
@@ -136,3 +139,68 @@ def test_successes_with_missing_cells_or_seeds_are_refused():
     uneven["X"]["Y"] = uneven["X"]["Y"][:2]
     with pytest.raises(ValueError, match="seeds"):
         partial_order(uneven, SETTINGS)
+
+
+TINY_AGENT = ["agent.total_steps=4000", "arena.copies=8", "agent.select_every_steps=2000"]
+TINY_STUDY = ["study.arenas=[obstacles,corridor]", "study.agents=[qlearning]", "study.seeds=[0,1]"]
+
+
+@pytest.fixture(scope="module")
+def tiny_study(tmp_path_factory):
+    """Tiny Q-tables of two arenas x two seeds (train's own artefacts), then the transfer."""
+    from pipeline.stages import train, transfer
+    from pipeline.study import train_dir
+
+    root = tmp_path_factory.mktemp("artifacts")
+    for arena in ("obstacles", "corridor"):
+        for seed in (0, 1):
+            out = train_dir(arena, "qlearning", seed, root)
+            train.run(
+                compose_config(
+                    f"arena={arena}", f"seed={seed}", f"out_dir={out}", "tracking.enabled=false",
+                    "agent.select_episodes=8", "eval.episodes=8", *TINY_AGENT,
+                )
+            )  # fmt: skip
+    out = root / "transfer"
+    cfg = compose_config(
+        f"artifacts={root}", f"out_dir={out}", "tracking.enabled=false", "eval.episodes=8",
+        "order.replicates=200", *TINY_STUDY, config_name="transfer",
+    )  # fmt: skip
+    return out, transfer.run(cfg)
+
+
+def test_the_transfer_stage_writes_every_seeds_starts_and_the_order(tiny_study):
+    from pipeline.io import load_npz
+
+    out, matrix = tiny_study
+    for name in ("transfer.json", "transfer_starts.npz", "order.json", "order.png"):
+        assert (out / name).stat().st_size > 0, name
+    meta, arrays = load_npz(out / "transfer_starts.npz")
+    assert meta["axes"] == ["trained_in", "evaluated_in", "seed", "start"]
+    assert meta["evaluated_in"] == ["obstacles", "corridor", "open"] and meta["seeds"] == [0, 1]
+    success = arrays["success_qlearning"]
+    assert success.shape == (2, 3, 2, 8) and success.dtype == bool
+    # transfer.json keeps the rates of the tables' seed (0)
+    assert matrix["qlearning"]["corridor"]["open"] == pytest.approx(success[1, 2, 0].mean())
+    order = json.loads((out / "order.json").read_text())["qlearning"]
+    assert order["arenas"] == ["obstacles", "corridor"] and order["seeds"] == 2
+    assert order["margin"] == 0.05 and order["confidence"] == 0.9
+    assert set(order["unordered_targets"]) == {"open"}  # evaluated there, but no own policy
+    (pair,) = order["pairs"]
+    c = pair["obstacles in corridor"]
+    own = success[1, 1].astype(float)
+    assert c["d"] == pytest.approx((success[0, 1].astype(float) - own).mean())
+    assert c["lo"] <= c["d"] <= c["hi"] and c["at_least"] == (c["lo"] >= -0.05)
+
+
+def test_bad_order_settings_are_refused_in_one_line_before_any_policy_is_read(tmp_path):
+    done = subprocess.run(
+        [sys.executable, "-m", "pipeline.stages.transfer", "order.confidence=1.5",
+         f"artifacts={tmp_path}/none", f"out_dir={tmp_path}/out", "tracking.enabled=false"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert done.returncode == 1
+    assert done.stderr.strip().splitlines()[-1] == (
+        "error: order.confidence must be in (0, 1), got 1.5"
+    )
+    assert not (tmp_path / "out").exists()
