@@ -204,3 +204,33 @@ def test_bad_order_settings_are_refused_in_one_line_before_any_policy_is_read(tm
         "error: order.confidence must be in (0, 1), got 1.5"
     )
     assert not (tmp_path / "out").exists()
+
+
+def test_the_figure_fits_the_report_page_and_labels_every_edge(tmp_path):
+    from pipeline.io import save_figure
+    from pipeline.order_report import order_figure
+
+    order = partial_order(CHAIN, SETTINGS)
+    fig = order_figure({"qlearning": order, "dqn": order})
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    assert "+0.00\n[+0.00, +0.00]" in texts and {"A", "B", "C"} <= set(texts)
+    save_figure(tmp_path / "order.png", fig)
+    width = int.from_bytes((tmp_path / "order.png").read_bytes()[16:20], "big")
+    assert width <= 1400  # the report's page (tests/test_report_figures.py)
+
+
+def test_the_reports_table_reads_each_pair_in_plain_words():
+    from pipeline.order_report import order_table
+
+    near = rates({"X": {"X": 1.0, "Y": [0.99, 0.99, 0.87]}, "Y": {"X": 0.0, "Y": 1.0}})
+    text = order_table(
+        {
+            "chain": partial_order(CHAIN, SETTINGS).to_json(),
+            "near": partial_order(near, SETTINGS).to_json() | {"unordered_targets": {"open": ""}},
+        }
+    )
+    assert "**chain** (3 seeds): order A ⪰ B; B ⪰ C" in text
+    assert "A teaches what B teaches (pi_A as good in B, within 0.05), not the other way" in text
+    # X's policy loses 0.05 in Y on average: not beyond the margin, but not surely within it
+    assert "pi_X loses 0.05 in Y (within the margin on average, not surely)" in text
+    assert "not ordered: open (no policy of their own)" in text
