@@ -44,8 +44,10 @@ def targets(cfg: DictConfig) -> list[str]:
     return names + [a for a in cfg.extra_targets if a not in names]
 
 
-def same_robot(policies: dict[tuple[str, str], tuple[Any, dict[str, Any]]]) -> None:
+def same_robot(policies: dict[tuple[Any, ...], tuple[Any, dict[str, Any]]]) -> None:
     """Refuse policies trained with different robots or universal RFs (one arena batch each).
+
+    ``policies`` are keyed by agent, the arena trained in and (in the stage) the seed.
 
     Raises:
         ValueError: naming the first policy that differs from the first one.
@@ -144,7 +146,7 @@ def start_successes(
                 [[evaluations[agent, a, b, int(s)].success for s in seeds] for b in evaluated]
                 for a in trained
             ]
-        )  # fmt: skip
+        )
         for agent in cfg.study.agents
     }
     return meta, arrays
