@@ -170,3 +170,12 @@ def transfer_figure(
         ax.set_title(f"{agent}: success rate ({episodes} starts)", fontsize=9)
     fig.colorbar(image, ax=axes[0].tolist(), shrink=0.8)
     return fig
+
+
+def layout_figure(layout: Layout, k_min: float, title: str | None = None) -> plt.Figure:
+    """An arena's layout alone (a sampled family member): obstacles, start region, light."""
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    draw_layout(ax, layout, k_min)
+    ax.set_title(title or f"arena: {layout.name}", fontsize=9)
+    ax.legend(loc="lower right", fontsize=7)
+    return fig

@@ -1,0 +1,223 @@
+"""Arena families: ``(family, params, seed)`` -> a checked :class:`~pipeline.arena.layout.Layout`.
+
+A family (``conf/arena_family/<name>.yaml``) names its generator
+(:mod:`pipeline.arena.generators`), the boundary, start region and ``copies`` its layouts
+share with the paper arena it generalises, the generator's ``fixed`` settings and its
+``params``: each with ``low``, ``high``, ``default`` (and ``integer: true`` for counts), the
+ranges a sweep draws from (:func:`param_space`). :func:`sample_layout` refuses a
+parameter outside its range with a ``ValueError`` and a layout the task cannot be run in
+with a :class:`~pipeline.arena.layout.LayoutError`: the checks of
+:func:`~pipeline.arena.layout.validate_layout`, the light nearer than ``k_max`` to every
+corner, and a collision-free path from every start to the light
+(:func:`~pipeline.arena.reach.unreachable`). :func:`write_arena` saves a layout as a
+``conf/arena`` file. The command line (docs/environments.md)::
+
+    python -m pipeline.arena.family sample obstacles seed=3 count=5 --write conf/arena/x.yaml
+    python -m pipeline.arena.family params obstacles
+"""
+
+import argparse
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from pipeline.arena.generators import GENERATORS
+from pipeline.arena.layout import Layout, LayoutError, parse_layout, validate_layout
+from pipeline.arena.reach import unreachable
+from pipeline.config import load_group
+from pipeline.io import save_text
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter of a family: its closed range, default, and whether it is a count."""
+
+    name: str
+    low: float
+    high: float
+    default: float
+    integer: bool = False
+
+
+def load_family(name: str) -> dict[str, Any]:
+    """``conf/arena_family/<name>.yaml`` as a dict (ValueError listing the known ones)."""
+    return load_group("arena_family", name)
+
+
+def param_space(family_cfg: Mapping[str, Any]) -> dict[str, Param]:
+    """The family's parameters by name, as declared in its ``params`` block.
+
+    Raises:
+        ValueError: for a parameter whose default lies outside its range.
+
+    """
+    space = {}
+    for key, spec in family_cfg["params"].items():
+        p = Param(key, float(spec["low"]), float(spec["high"]), float(spec["default"]), bool(spec.get("integer", False)))
+        if not p.low <= p.default <= p.high:
+            raise ValueError(
+                f"family {family_cfg['name']}: parameter {key} has default {p.default} outside "
+                f"[{p.low}, {p.high}]; fix conf/arena_family/{family_cfg['name']}.yaml"
+            )
+        space[key] = p
+    return space
+
+
+def resolve_params(family_cfg: Mapping[str, Any], params: Mapping[str, Any]) -> dict[str, float]:
+    """Every parameter of the family: ``params`` where given, defaults elsewhere, range-checked.
+
+    Raises:
+        ValueError: one line naming an unknown key, or a value and the range it must lie in.
+
+    """
+    space, name = param_space(family_cfg), family_cfg["name"]
+    unknown = sorted(set(params) - set(space))
+    if unknown:
+        raise ValueError(f"family {name}: unknown parameters {unknown}; known: {sorted(space)}")
+    out = {}
+    for key, p in space.items():
+        value = float(params.get(key, p.default))
+        if not p.low <= value <= p.high or (p.integer and value != round(value)):
+            kind = "an integer in" if p.integer else "within"
+            raise ValueError(f"family {name}: {key}={params[key]} must be {kind} [{p.low:g}, {p.high:g}]")
+        out[key] = int(value) if p.integer else value
+    return out
+
+
+def sample_layout(
+    family_cfg: Mapping[str, Any],
+    params: Mapping[str, Any],
+    seed: int,
+    name: str | None = None,
+    robot: Mapping[str, Any] | None = None,
+    rf: Mapping[str, Any] | None = None,
+) -> Layout:
+    """The family's layout for ``params`` (defaults for the rest) and ``seed``, checked.
+
+    Args:
+        family_cfg: a ``conf/arena_family`` mapping (:func:`load_family`).
+        params: parameter values by name; missing ones take their default.
+        seed: drives the generator's random choices (the same seed, the same layout).
+        name: the layout's name; default ``<family>_<seed>``.
+        robot: a ``conf/robot`` mapping (its ``radius``); default ``conf/robot/default.yaml``.
+        rf: a ``conf/rf`` mapping (``k_min``, ``k_max``); default ``conf/rf/universal.yaml``.
+
+    Raises:
+        ValueError: for a parameter outside its range or unknown.
+        LayoutError: for a layout that cannot be built, is invalid or has no collision-free
+            path from some start to the light; the message says why.
+
+    """
+    family = family_cfg["name"]
+    generator = GENERATORS.get(family_cfg["generator"])
+    if generator is None:
+        raise ValueError(f"family {family}: unknown generator {family_cfg['generator']!r}; known: {sorted(GENERATORS)}")
+    p = resolve_params(family_cfg, params)
+    radius = float((robot or load_group("robot", "default"))["radius"])
+    rf = rf or load_group("rf", "universal")
+    k_min, k_max = float(rf["k_min"]), float(rf["k_max"])
+    name = name or f"{family}_{seed}"
+    try:
+        cylinders, walls, light = generator(family_cfg, family_cfg.get("fixed", {}), p, np.random.default_rng(seed))
+    except LayoutError as e:
+        raise LayoutError(f"arena {name} (family {family}): {e}") from None
+    spec = {
+        "name": name,
+        "boundary": family_cfg["boundary"],
+        "light": light,
+        "start": family_cfg["start"],
+        "cylinders": [{"centre": c.centre, "radius": c.radius} for c in cylinders],
+        "walls": [{"start": w.start, "end": w.end, "thickness": w.thickness} for w in walls],
+    }
+    layout = parse_layout(spec)
+    check_solvable(layout, radius, k_min, k_max, float(family_cfg.get("resolution", 0.02)))
+    return layout
+
+
+def check_solvable(layout: Layout, robot_radius: float, k_min: float, k_max: float, resolution: float) -> None:
+    """:func:`validate_layout`, every corner nearer than ``k_max`` to the light, a path from every start.
+
+    Raises:
+        LayoutError: naming the first check that fails.
+
+    """
+    validate_layout(layout, robot_radius, k_min)
+    xmin, ymin, xmax, ymax = layout.boundary
+    corners = np.array([[xmin, ymin], [xmin, ymax], [xmax, ymin], [xmax, ymax]])
+    far = float(np.hypot(*(corners - layout.light).T).max())
+    if far >= k_max:
+        raise LayoutError(
+            f"arena {layout.name}: the light is {far:.2f} m from a corner, not below k_max={k_max}: "
+            "inside the boundary eq. 1 would pay -1"
+        )
+    why = unreachable(layout, robot_radius, k_min, resolution)
+    if why:
+        raise LayoutError(f"arena {layout.name}: {why}")
+
+
+def arena_spec(layout: Layout, copies: int) -> dict[str, Any]:
+    """``layout`` as a ``conf/arena`` mapping (:func:`~pipeline.arena.layout.parse_layout` inverts it)."""
+    return {
+        "name": layout.name,
+        "copies": int(copies),
+        "boundary": list(layout.boundary),
+        "light": list(layout.light),
+        "start": {k: list(getattr(layout.start, k)) for k in ("x", "y", "yaw")},
+        "cylinders": [{"centre": list(c.centre), "radius": c.radius} for c in layout.cylinders],
+        "walls": [{"start": list(w.start), "end": list(w.end), "thickness": w.thickness} for w in layout.walls],
+    }
+
+
+def write_arena(path: str | Path, layout: Layout, copies: int, note: str = "") -> None:
+    """Save ``layout`` as a ``conf/arena`` YAML file (atomically), ``note`` as its header comment.
+
+    The file's stem must be the layout's name: Hydra loads ``arena=<stem>``.
+    """
+    if Path(path).stem != layout.name:
+        raise ValueError(f"arena file {path} must be named {layout.name}.yaml (the layout's name)")
+    header = "".join(f"# {line}\n" for line in note.splitlines())
+    save_text(path, header + yaml.safe_dump(arena_spec(layout, copies), sort_keys=False))
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``sample``: one layout (its figure, optionally a conf/arena file); ``params``: the ranges."""
+    ap = argparse.ArgumentParser(prog="python -m pipeline.arena.family", description=__doc__.split("\n")[0])
+    ap.add_argument("command", choices=["sample", "params"])
+    ap.add_argument("family", help="a conf/arena_family name")
+    ap.add_argument("overrides", nargs="*", help="seed=N name=NAME and parameters key=value")
+    ap.add_argument("--write", metavar="YAML", help="save the layout as this conf/arena file")
+    ap.add_argument("--figure", metavar="PNG", help="draw the layout into this file")
+    args = ap.parse_args(argv)
+    cfg = load_family(args.family)
+    if args.command == "params":
+        for p in param_space(cfg).values():
+            print(f"{p.name}: [{p.low:g}, {p.high:g}] default {p.default:g}{' (integer)' if p.integer else ''}")
+        return
+    given = dict(o.split("=", 1) for o in args.overrides if "=" in o)
+    seed, name = int(given.pop("seed", 0)), given.pop("name", None)
+    if args.write and name is None:
+        name = Path(args.write).stem
+    try:
+        layout = sample_layout(cfg, {k: float(v) for k, v in given.items()}, seed, name=name)
+    except ValueError as e:
+        raise SystemExit(str(e)) from None
+    params = resolve_params(cfg, given)
+    print(f"{layout.name}: {len(layout.cylinders)} cylinders, {len(layout.walls)} walls, light {layout.light}")
+    if args.write:
+        note = f"Sampled: family {args.family}, seed {seed}, params {params}\n(python -m pipeline.arena.family)"
+        write_arena(args.write, layout, int(cfg["copies"]), note)
+        print(f"wrote {args.write}")
+    if args.figure:
+        from pipeline.io import save_figure
+        from pipeline.plots import layout_figure
+
+        save_figure(args.figure, layout_figure(layout, float(load_group("rf", "universal")["k_min"])))
+        print(f"wrote {args.figure}")
+
+
+if __name__ == "__main__":
+    main()
