@@ -25,6 +25,7 @@ LAYERS = [
         "pipeline.sweep",
         "pipeline.bench",
         "pipeline.schema",
+        "pipeline.scoring",
     ),
     ("pipeline.stages", "pipeline"),  # the package root registers the Gymnasium envs
 ]

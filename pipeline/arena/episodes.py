@@ -49,8 +49,7 @@ class ArenaBatch:
 
     def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` start poses drawn uniformly from the start region (always collision-free)."""
-        s = self.layout.start
-        return np.column_stack([rng.uniform(*s.x, n), rng.uniform(*s.y, n), rng.uniform(*s.yaw, n)])
+        return self.layout.start.sample(rng, n)
 
     def check_poses(self, idx: np.ndarray, pose: np.ndarray) -> None:
         """Refuse poses outside the boundary or overlapping an obstacle (LayoutError)."""

@@ -80,7 +80,10 @@ def resolve_params(family_cfg: Mapping[str, Any], params: Mapping[str, Any]) -> 
         raise ValueError(f"family {name}: unknown parameters {unknown}; known: {sorted(space)}")
     out = {}
     for key, p in space.items():
-        value = float(params.get(key, p.default))
+        try:
+            value = float(params.get(key, p.default))
+        except (TypeError, ValueError):
+            raise ValueError(f"family {name}: {key}={params[key]!r} is not a number") from None
         if not p.low <= value <= p.high or (p.integer and value != round(value)):
             kind = "an integer in" if p.integer else "within"
             raise ValueError(f"family {name}: {key}={params[key]} must be {kind} [{p.low:g}, {p.high:g}]")
@@ -202,10 +205,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     if args.write and name is None:
         name = Path(args.write).stem
     try:
-        layout = sample_layout(cfg, {k: float(v) for k, v in given.items()}, seed, name=name)
+        params = resolve_params(cfg, given)
+        layout = sample_layout(cfg, params, seed, name=name)
     except ValueError as e:
         raise SystemExit(str(e)) from None
-    params = resolve_params(cfg, given)
     print(f"{layout.name}: {len(layout.cylinders)} cylinders, {len(layout.walls)} walls, light {layout.light}")
     if args.write:
         note = f"Sampled: family {args.family}, seed {seed}, params {params}\n(python -m pipeline.arena.family)"

@@ -54,7 +54,7 @@ def cylinder_field(
     count = int(p["count"])
     if count > len(sites):
         raise LayoutError(
-            f"count={count} cylinders do not fit: spacing={p['spacing']} leaves {len(sites)} "
+            f"count={count} cylinders do not fit: spacing={p['spacing']:.3g} leaves {len(sites)} "
             f"lattice sites in the field; lower count or spacing"
         )
     chosen = sites[np.sort(rng.choice(len(sites), count, replace=False))]

@@ -61,6 +61,10 @@ class StartRegion:
     y: tuple[float, float]
     yaw: tuple[float, float]
 
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` poses (n, 3) drawn uniformly from the region: x, y, then yaw."""
+        return np.column_stack([rng.uniform(*self.x, n), rng.uniform(*self.y, n), rng.uniform(*self.yaw, n)])
+
 
 @dataclass(frozen=True)
 class Layout:

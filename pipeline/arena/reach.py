@@ -1,13 +1,15 @@
 """Whether the robot can get from the start region to the light: a flood fill on a grid.
 
 The robot's centre may be wherever it stays inside the boundary and at least its radius
-from every obstacle (:meth:`~pipeline.arena.layout.Layout.clearance`), which is the
-obstacles inflated by the robot radius. The arena is cut into square cells of side
-``resolution``; a cell is free when its centre is, and two free cells touching along an
-edge are connected (no diagonal steps, so no corner is cut). The light is reached from the
-cells whose centre lies within ``k_min`` of it. The test is conservative by one cell: a
-passage counts as open only when it is wider than the robot's diameter plus
-``resolution``.
+from every obstacle (:meth:`~pipeline.arena.layout.Layout.clearance`): the obstacles
+inflated by the robot radius. The arena is cut into square cells of side ``resolution``;
+two free cells touching along an edge are connected (no diagonal steps). A cell is free
+when its centre is clear by the robot radius plus half a cell: the clearance changes by at
+most the distance moved, so the whole segment between two connected centres is clear by
+the radius, and a path on the grid is a collision-free path of the robot. The test is
+conservative: a passage counts as open when it is wider than the robot's diameter plus two
+cells, and may count as closed below that. The light is reached from the cells whose centre
+lies within ``k_min`` of it.
 """
 
 import numpy as np
@@ -17,7 +19,7 @@ from pipeline.arena.layout import Layout
 
 
 def free_cells(layout: Layout, robot_radius: float, resolution: float) -> tuple[np.ndarray, ...]:
-    """``(free, x, y)``: which cell centres the robot's centre may occupy, and their coordinates.
+    """``(free, x, y)``: the cells whose centre is clear by ``robot_radius + resolution / 2``.
 
     ``free`` is (ny, nx) bool; ``x`` (nx,) and ``y`` (ny,) are the centres' coordinates.
     """
@@ -27,7 +29,8 @@ def free_cells(layout: Layout, robot_radius: float, resolution: float) -> tuple[
     x = np.arange(xmin + resolution / 2, xmax, resolution)
     y = np.arange(ymin + resolution / 2, ymax, resolution)
     gx, gy = np.meshgrid(x, y)
-    return layout.clearance(np.stack([gx, gy], axis=-1)) >= robot_radius, x, y
+    clear = layout.clearance(np.stack([gx, gy], axis=-1))
+    return clear >= robot_radius + resolution / 2, x, y
 
 
 def unreachable(
@@ -35,8 +38,9 @@ def unreachable(
 ) -> str | None:
     """Why the light cannot be reached from some start, or None when it can from every start.
 
-    Every free cell of the start region must be connected to a free cell within ``k_min``
-    of the light; the message names the first start point that is not.
+    Every free cell of the start region (cells less than half a cell from an obstacle's
+    inflated edge do not count) must be connected to a free cell within ``k_min`` of the
+    light; the message names the first start point that is not.
     """
     free, x, y = free_cells(layout, robot_radius, resolution)
     gx, gy = np.meshgrid(x, y)
