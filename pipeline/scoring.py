@@ -41,7 +41,9 @@ class SuiteScore:
         }
 
 
-def score_train_dir(train_dir: str | Path, suite: Suite, agent: str = "qlearning") -> dict[str, np.ndarray]:
+def score_train_dir(
+    train_dir: str | Path, suite: Suite, agent: str = "qlearning"
+) -> dict[str, np.ndarray]:
     """:func:`~pipeline.arena.suite.suite_score` of the greedy policy trained in ``train_dir``.
 
     Raises:
@@ -74,6 +76,8 @@ def combine_seeds(
         if list(scores) != names:
             raise ValueError(f"seed {s} was scored on other layouts than seed 0: use one suite")
     flat = [np.concatenate([np.asarray(sc[n], np.float64) for n in names]) for sc in per_seed]
-    mean, lo, hi = hierarchical_bootstrap({"suite": flat}, np.random.default_rng(seed), replicates, level)
+    mean, lo, hi = hierarchical_bootstrap(
+        {"suite": flat}, np.random.default_rng(seed), replicates, level
+    )
     per_layout = {n: float(np.mean([np.mean(sc[n]) for sc in per_seed])) for n in names}
     return SuiteScore(mean, lo, hi, level, tuple(float(f.mean()) for f in flat), per_layout)

@@ -125,7 +125,10 @@ def test_a_start_cut_off_from_the_light_is_named():
     base = sample_layout(load_family("wall_hole"), {}, 0)
     pen = (Wall((2.0, 0.0), (2.0, 1.5), 0.1), Wall((2.0, 1.5), (4.0, 1.5), 0.1))
     start = dataclasses.replace(base.start, x=(0.4, 1.9))
-    assert unreachable(dataclasses.replace(base, walls=base.walls + pen, start=start), RADIUS, K_MIN) is None
+    assert (
+        unreachable(dataclasses.replace(base, walls=base.walls + pen, start=start), RADIUS, K_MIN)
+        is None
+    )
     why = unreachable(dataclasses.replace(base, walls=base.walls + pen), RADIUS, K_MIN)
     assert why.startswith("no collision-free path") and float(why.split("(")[1].split(",")[0]) > 2.0
 
@@ -199,7 +202,17 @@ def cli(*args, cwd):
 
 
 def test_the_command_line_samples_writes_and_draws(tmp_path):
-    proc = cli("sample", "wall_hole", "seed=2", "hole_width=0.8", "--write", "x.yaml", "--figure", "x.png", cwd=tmp_path)
+    proc = cli(
+        "sample",
+        "wall_hole",
+        "seed=2",
+        "hole_width=0.8",
+        "--write",
+        "x.yaml",
+        "--figure",
+        "x.png",
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines()[0] == "x: 0 cylinders, 2 walls, light (3.0, 3.3)"
     layout = load_layout(yaml.safe_load((tmp_path / "x.yaml").read_text()))

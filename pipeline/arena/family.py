@@ -57,7 +57,13 @@ def param_space(family_cfg: Mapping[str, Any]) -> dict[str, Param]:
     """
     space = {}
     for key, spec in family_cfg["params"].items():
-        p = Param(key, float(spec["low"]), float(spec["high"]), float(spec["default"]), bool(spec.get("integer", False)))
+        p = Param(
+            key,
+            float(spec["low"]),
+            float(spec["high"]),
+            float(spec["default"]),
+            bool(spec.get("integer", False)),
+        )
         if not p.low <= p.default <= p.high:
             raise ValueError(
                 f"family {family_cfg['name']}: parameter {key} has default {p.default} outside "
@@ -86,7 +92,9 @@ def resolve_params(family_cfg: Mapping[str, Any], params: Mapping[str, Any]) -> 
             raise ValueError(f"family {name}: {key}={params[key]!r} is not a number") from None
         if not p.low <= value <= p.high or (p.integer and value != round(value)):
             kind = "an integer in" if p.integer else "within"
-            raise ValueError(f"family {name}: {key}={params[key]} must be {kind} [{p.low:g}, {p.high:g}]")
+            raise ValueError(
+                f"family {name}: {key}={params[key]} must be {kind} [{p.low:g}, {p.high:g}]"
+            )
         out[key] = int(value) if p.integer else value
     return out
 
@@ -118,14 +126,19 @@ def sample_layout(
     family = family_cfg["name"]
     generator = GENERATORS.get(family_cfg["generator"])
     if generator is None:
-        raise ValueError(f"family {family}: unknown generator {family_cfg['generator']!r}; known: {sorted(GENERATORS)}")
+        raise ValueError(
+            f"family {family}: unknown generator {family_cfg['generator']!r}; "
+            f"known: {sorted(GENERATORS)}"
+        )
     p = resolve_params(family_cfg, params)
     radius = float((robot or load_group("robot", "default"))["radius"])
     rf = rf or load_group("rf", "universal")
     k_min, k_max = float(rf["k_min"]), float(rf["k_max"])
     name = name or f"{family}_{seed}"
     try:
-        cylinders, walls, light = generator(family_cfg, family_cfg.get("fixed", {}), p, np.random.default_rng(seed))
+        cylinders, walls, light = generator(
+            family_cfg, family_cfg.get("fixed", {}), p, np.random.default_rng(seed)
+        )
     except LayoutError as e:
         raise LayoutError(f"arena {name} (family {family}): {e}") from None
     spec = {
@@ -141,8 +154,10 @@ def sample_layout(
     return layout
 
 
-def check_solvable(layout: Layout, robot_radius: float, k_min: float, k_max: float, resolution: float) -> None:
-    """:func:`validate_layout`, every corner nearer than ``k_max`` to the light, a path from every start.
+def check_solvable(
+    layout: Layout, robot_radius: float, k_min: float, k_max: float, resolution: float
+) -> None:
+    """Refuse a layout that is invalid, too large for ``k_max`` or has a start with no path.
 
     Raises:
         LayoutError: naming the first check that fails.
@@ -154,8 +169,8 @@ def check_solvable(layout: Layout, robot_radius: float, k_min: float, k_max: flo
     far = float(np.hypot(*(corners - layout.light).T).max())
     if far >= k_max:
         raise LayoutError(
-            f"arena {layout.name}: the light is {far:.2f} m from a corner, not below k_max={k_max}: "
-            "inside the boundary eq. 1 would pay -1"
+            f"arena {layout.name}: the light is {far:.2f} m from a corner, not below "
+            f"k_max={k_max}: inside the boundary eq. 1 would pay -1"
         )
     why = unreachable(layout, robot_radius, k_min, resolution)
     if why:
@@ -163,7 +178,7 @@ def check_solvable(layout: Layout, robot_radius: float, k_min: float, k_max: flo
 
 
 def arena_spec(layout: Layout, copies: int) -> dict[str, Any]:
-    """``layout`` as a ``conf/arena`` mapping (:func:`~pipeline.arena.layout.parse_layout` inverts it)."""
+    """``layout`` as a ``conf/arena`` mapping (``parse_layout`` of it gives ``layout`` back)."""
     return {
         "name": layout.name,
         "copies": int(copies),
@@ -171,7 +186,10 @@ def arena_spec(layout: Layout, copies: int) -> dict[str, Any]:
         "light": list(layout.light),
         "start": {k: list(getattr(layout.start, k)) for k in ("x", "y", "yaw")},
         "cylinders": [{"centre": list(c.centre), "radius": c.radius} for c in layout.cylinders],
-        "walls": [{"start": list(w.start), "end": list(w.end), "thickness": w.thickness} for w in layout.walls],
+        "walls": [
+            {"start": list(w.start), "end": list(w.end), "thickness": w.thickness}
+            for w in layout.walls
+        ],
     }
 
 
@@ -188,7 +206,9 @@ def write_arena(path: str | Path, layout: Layout, copies: int, note: str = "") -
 
 def main(argv: Sequence[str] | None = None) -> None:
     """``sample``: one layout (its figure, optionally a conf/arena file); ``params``: the ranges."""
-    ap = argparse.ArgumentParser(prog="python -m pipeline.arena.family", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m pipeline.arena.family", description=__doc__.split("\n")[0]
+    )
     ap.add_argument("command", choices=["sample", "params"])
     ap.add_argument("family", help="a conf/arena_family name")
     ap.add_argument("overrides", nargs="*", help="seed=N name=NAME and parameters key=value")
@@ -198,7 +218,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     cfg = load_family(args.family)
     if args.command == "params":
         for p in param_space(cfg).values():
-            print(f"{p.name}: [{p.low:g}, {p.high:g}] default {p.default:g}{' (integer)' if p.integer else ''}")
+            kind = " (integer)" if p.integer else ""
+            print(f"{p.name}: [{p.low:g}, {p.high:g}] default {p.default:g}{kind}")
         return
     given = dict(o.split("=", 1) for o in args.overrides if "=" in o)
     seed, name = int(given.pop("seed", 0)), given.pop("name", None)
@@ -209,16 +230,20 @@ def main(argv: Sequence[str] | None = None) -> None:
         layout = sample_layout(cfg, params, seed, name=name)
     except ValueError as e:
         raise SystemExit(str(e)) from None
-    print(f"{layout.name}: {len(layout.cylinders)} cylinders, {len(layout.walls)} walls, light {layout.light}")
+    n_cyl, n_walls = len(layout.cylinders), len(layout.walls)
+    print(f"{layout.name}: {n_cyl} cylinders, {n_walls} walls, light {layout.light}")
     if args.write:
-        note = f"Sampled: family {args.family}, seed {seed}, params {params}\n(python -m pipeline.arena.family)"
+        note = f"Sampled: family {args.family}, seed {seed}, params {params}\n"
+        note += "(python -m pipeline.arena.family)"
         write_arena(args.write, layout, int(cfg["copies"]), note)
         print(f"wrote {args.write}")
     if args.figure:
         from pipeline.io import save_figure
         from pipeline.plots import layout_figure
 
-        save_figure(args.figure, layout_figure(layout, float(load_group("rf", "universal")["k_min"])))
+        save_figure(
+            args.figure, layout_figure(layout, float(load_group("rf", "universal")["k_min"]))
+        )
         print(f"wrote {args.figure}")
 
 

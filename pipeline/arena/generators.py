@@ -16,10 +16,14 @@ import numpy as np
 from pipeline.arena.layout import Cylinder, LayoutError, Wall
 
 Built = tuple[tuple[Cylinder, ...], tuple[Wall, ...], tuple[float, float]]
-Generator = Callable[[Mapping[str, Any], Mapping[str, Any], Mapping[str, float], np.random.Generator], Built]
+Generator = Callable[
+    [Mapping[str, Any], Mapping[str, Any], Mapping[str, float], np.random.Generator], Built
+]
 
 
-def lattice(field_x: tuple[float, float], field_y: tuple[float, float], spacing: float, pitch: float) -> np.ndarray:
+def lattice(
+    field_x: tuple[float, float], field_y: tuple[float, float], spacing: float, pitch: float
+) -> np.ndarray:
     """Sites (n, 2) of a staggered lattice inside the field, row by row from the bottom.
 
     Rows are ``pitch * spacing`` apart from ``field_y[0]``; sites in a row ``spacing`` apart,
@@ -43,7 +47,7 @@ def cylinder_field(
     light: tuple[float, float],
     field_y: tuple[float, float],
 ) -> tuple[Cylinder, ...]:
-    """``count`` cylinders of ``radius`` on lattice sites chosen by ``rng``, each moved by ``jitter``.
+    """``count`` cylinders of ``radius`` on lattice sites that ``rng`` picks, moved by ``jitter``.
 
     Sites whose cylinder would come nearer than ``light_clearance`` to the light are left out.
     """
@@ -65,7 +69,7 @@ def cylinder_field(
 def wall_with_hole(
     boundary: tuple[float, ...], wall_y: float, width: float, offset: float, thickness: float
 ) -> tuple[tuple[Wall, ...], float]:
-    """A full-width wall at ``wall_y`` with a hole ``width`` wide; returns the walls and the hole's x.
+    """A full-width wall at ``wall_y`` with a hole ``width`` wide: the walls and the hole's x.
 
     The hole's centre is the boundary's middle plus ``offset``, clipped so the hole stays
     within the boundary (a hole against a side leaves one piece of wall).
@@ -79,20 +83,32 @@ def wall_with_hole(
     return walls, hole
 
 
-def _light_beside(fixed: Mapping[str, Any], boundary: tuple[float, ...], x: float) -> tuple[float, float]:
+def _light_beside(
+    fixed: Mapping[str, Any], boundary: tuple[float, ...], x: float
+) -> tuple[float, float]:
     """The light at ``x`` (kept ``light_margin`` inside the sides) and height ``light_y``."""
     margin = float(fixed["light_margin"])
     return float(np.clip(x, boundary[0] + margin, boundary[2] - margin)), float(fixed["light_y"])
 
 
-def obstacles(cfg: Mapping[str, Any], fixed: Mapping[str, Any], p: Mapping[str, float], rng: np.random.Generator) -> Built:
+def obstacles(
+    cfg: Mapping[str, Any],
+    fixed: Mapping[str, Any],
+    p: Mapping[str, float],
+    rng: np.random.Generator,
+) -> Built:
     """Round obstacles on a staggered lattice between the start band and the light (Fig. 1a)."""
     light = (float(fixed["light"][0]), float(fixed["light"][1]))
     return cylinder_field(fixed, p, rng, light, tuple(fixed["field_y"])), (), light
 
 
-def wall_hole(cfg: Mapping[str, Any], fixed: Mapping[str, Any], p: Mapping[str, float], rng: np.random.Generator) -> Built:
-    """A full-width wall with one hole; the light ``light_offset`` across from the hole (Fig. 1b)."""
+def wall_hole(
+    cfg: Mapping[str, Any],
+    fixed: Mapping[str, Any],
+    p: Mapping[str, float],
+    rng: np.random.Generator,
+) -> Built:
+    """A full-width wall with one hole, the light ``light_offset`` across from it (Fig. 1b)."""
     boundary = tuple(cfg["boundary"])
     walls, hole = wall_with_hole(
         boundary, p["wall_y"], p["hole_width"], p["hole_offset"], float(fixed["thickness"])
@@ -100,7 +116,12 @@ def wall_hole(cfg: Mapping[str, Any], fixed: Mapping[str, Any], p: Mapping[str, 
     return (), walls, _light_beside(fixed, boundary, hole + p["light_offset"])
 
 
-def corridor(cfg: Mapping[str, Any], fixed: Mapping[str, Any], p: Mapping[str, float], rng: np.random.Generator) -> Built:
+def corridor(
+    cfg: Mapping[str, Any],
+    fixed: Mapping[str, Any],
+    p: Mapping[str, float],
+    rng: np.random.Generator,
+) -> Built:
     """A funnel into a straight corridor closed at ``end_y``, the light inside it (Fig. 1c).
 
     The corridor is ``width`` wide between its walls' centre lines and ``length`` long; each
@@ -123,7 +144,12 @@ def corridor(cfg: Mapping[str, Any], fixed: Mapping[str, Any], p: Mapping[str, f
     return (), tuple(walls), (mid, end - float(fixed["light_depth"]))
 
 
-def obstacles_wall(cfg: Mapping[str, Any], fixed: Mapping[str, Any], p: Mapping[str, float], rng: np.random.Generator) -> Built:
+def obstacles_wall(
+    cfg: Mapping[str, Any],
+    fixed: Mapping[str, Any],
+    p: Mapping[str, float],
+    rng: np.random.Generator,
+) -> Built:
     """The mixed family: a cylinder lattice in front of a wall with a hole.
 
     The lattice's rows lie between ``field_y0`` and ``field_gap`` below the wall.

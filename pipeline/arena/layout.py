@@ -63,7 +63,9 @@ class StartRegion:
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` poses (n, 3) drawn uniformly from the region: x, y, then yaw."""
-        return np.column_stack([rng.uniform(*self.x, n), rng.uniform(*self.y, n), rng.uniform(*self.yaw, n)])
+        return np.column_stack(
+            [rng.uniform(*self.x, n), rng.uniform(*self.y, n), rng.uniform(*self.yaw, n)]
+        )
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """Evaluation suites: a named, seeded set of held-out layouts and their fixed starts.
 
-A suite (``conf/suite/<name>.yaml``) names arena families, how many layouts to draw from
+A suite (``conf/suite/<name>.yaml``) names arena families (or holds family mappings of
+its own), how many layouts to draw from
 each (``count``), how many evaluation starts each layout gets (``starts``) and a ``seed``.
 Layout ``i`` of family ``f`` and its starts come from a generator seeded with
 ``(seed, f, i)`` alone, so a suite is the same on every machine and adding a family leaves
@@ -38,7 +39,9 @@ class Suite:
 def draw_params(family_cfg: Mapping[str, Any], rng: np.random.Generator) -> dict[str, float]:
     """Every parameter of the family drawn uniformly within its range."""
     return {
-        p.name: int(rng.integers(p.low, p.high + 1)) if p.integer else float(rng.uniform(p.low, p.high))
+        p.name: int(rng.integers(p.low, p.high + 1))
+        if p.integer
+        else float(rng.uniform(p.low, p.high))
         for p in param_space(family_cfg).values()
     }
 
@@ -61,8 +64,9 @@ def build_suite(
     count, n_starts = int(suite_cfg["count"]), int(suite_cfg["starts"])
     attempts = int(suite_cfg.get("attempts", 20))
     layouts, starts, drawn = [], [], []
-    for f, family in enumerate(suite_cfg["families"]):
-        cfg = load_family(family)
+    for f, entry in enumerate(suite_cfg["families"]):
+        cfg = load_family(entry) if isinstance(entry, str) else entry
+        family = cfg["name"]
         for i in range(count):
             rng = np.random.default_rng([int(suite_cfg["seed"]), f, i])
             for _ in range(attempts):
@@ -85,7 +89,9 @@ def build_suite(
     return Suite(name, tuple(layouts), tuple(starts), tuple(drawn))
 
 
-def load_suite(name: str, robot: Mapping[str, Any] | None = None, rf: Mapping[str, Any] | None = None) -> Suite:
+def load_suite(
+    name: str, robot: Mapping[str, Any] | None = None, rf: Mapping[str, Any] | None = None
+) -> Suite:
     """The suite of ``conf/suite/<name>.yaml``."""
     return build_suite(load_group("suite", name), robot, rf)
 
@@ -106,7 +112,9 @@ def suite_score(
     """
     out = {}
     for layout, starts in zip(suite.layouts, suite.starts, strict=True):
-        batch = make_arena_batch(arena_spec(layout, 1), min(copies, len(starts)), robot, rf, num_threads)
+        batch = make_arena_batch(
+            arena_spec(layout, 1), min(copies, len(starts)), robot, rf, num_threads
+        )
         try:
             out[layout.name] = evaluate(batch, policy, starts, record=0).success
         finally:
