@@ -85,6 +85,20 @@ def check_train_outputs(out: Path, metrics: dict, model: str, keys: tuple = ()) 
     return saved
 
 
+def run_module(
+    module: str, *args: str, cwd: Path, timeout: float = 300
+) -> subprocess.CompletedProcess:
+    """``python -m <module> <args>`` of this checkout in ``cwd``, its output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", module, *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
+    )
+
+
 def config_group(group: str, option: str) -> dict:
     """One composed config group as a plain dict (defaults lists resolved)."""
     cfg = compose_config(f"{group}={option}")

@@ -1,15 +1,12 @@
 """Arena families: deterministic, valid and solvable samples; refusals; conf/arena files."""
 
 import dataclasses
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from support import compose_config
+from support import compose_config, run_module
 
 from pipeline.arena.family import (
     load_family,
@@ -191,14 +188,7 @@ def test_an_arena_file_must_be_named_after_its_layout(tmp_path):
 
 
 def cli(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "pipeline.arena.family", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
-    )
+    return run_module("pipeline.arena.family", *args, cwd=cwd, timeout=120)
 
 
 def test_the_command_line_samples_writes_and_draws(tmp_path):

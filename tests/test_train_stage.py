@@ -1,14 +1,11 @@
 """The train stage end to end on a tiny budget, through Hydra."""
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from support import TINY_DQN, check_train_outputs, compose_config
+from support import TINY_DQN, check_train_outputs, compose_config, run_module
 
 from pipeline.io import STAGE_RECORD, load_npz
 from pipeline.stages.train import run
@@ -49,14 +46,7 @@ def test_same_seed_same_numbers(tmp_path):
 
 
 def cli(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "pipeline.stages.train", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "PYTHONPATH": str(REPO)},  # this checkout, not another install
-    )
+    return run_module("pipeline.stages.train", *args, cwd=cwd)
 
 
 def test_cli_trains_and_writes_out_dir(tmp_path):

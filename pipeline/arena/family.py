@@ -136,9 +136,7 @@ def sample_layout(
     k_min, k_max = float(rf["k_min"]), float(rf["k_max"])
     name = name or f"{family}_{seed}"
     try:
-        cylinders, walls, light = generator(
-            family_cfg, family_cfg.get("fixed", {}), p, np.random.default_rng(seed)
-        )
+        cylinders, walls, light = generator(family_cfg, p, np.random.default_rng(seed))
     except LayoutError as e:
         raise LayoutError(f"arena {name} (family {family}): {e}") from None
     spec = {

@@ -1,7 +1,8 @@
 """The arena families' generators: parameters and a seed -> obstacles, walls and the light.
 
-Each generator reads the family's fixed settings (``fixed`` of
-``conf/arena_family/<family>.yaml``), its resolved parameters and a numpy generator, and
+Each generator reads the family's mapping (``conf/arena_family/<family>.yaml``: the
+boundary, and the settings in its ``fixed`` block), its resolved parameters and a numpy
+generator, and
 returns ``(cylinders, walls, light)``; :func:`pipeline.arena.family.sample_layout` adds the
 boundary and start region and checks the result. A generator raises
 :class:`~pipeline.arena.layout.LayoutError` when the parameters cannot be built (more
@@ -15,10 +16,10 @@ import numpy as np
 
 from pipeline.arena.layout import Cylinder, LayoutError, Wall
 
+Family = Mapping[str, Any]  # a conf/arena_family mapping
+Params = Mapping[str, float]  # its resolved parameters
 Built = tuple[tuple[Cylinder, ...], tuple[Wall, ...], tuple[float, float]]
-Generator = Callable[
-    [Mapping[str, Any], Mapping[str, Any], Mapping[str, float], np.random.Generator], Built
-]
+Generator = Callable[[Family, Params, np.random.Generator], Built]
 
 
 def lattice(
@@ -91,44 +92,30 @@ def _light_beside(
     return float(np.clip(x, boundary[0] + margin, boundary[2] - margin)), float(fixed["light_y"])
 
 
-def obstacles(
-    cfg: Mapping[str, Any],
-    fixed: Mapping[str, Any],
-    p: Mapping[str, float],
-    rng: np.random.Generator,
-) -> Built:
+def obstacles(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
     """Round obstacles on a staggered lattice between the start band and the light (Fig. 1a)."""
+    fixed = cfg["fixed"]
     light = (float(fixed["light"][0]), float(fixed["light"][1]))
     return cylinder_field(fixed, p, rng, light, tuple(fixed["field_y"])), (), light
 
 
-def wall_hole(
-    cfg: Mapping[str, Any],
-    fixed: Mapping[str, Any],
-    p: Mapping[str, float],
-    rng: np.random.Generator,
-) -> Built:
+def wall_hole(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
     """A full-width wall with one hole, the light ``light_offset`` across from it (Fig. 1b)."""
-    boundary = tuple(cfg["boundary"])
+    fixed, boundary = cfg["fixed"], tuple(cfg["boundary"])
     walls, hole = wall_with_hole(
         boundary, p["wall_y"], p["hole_width"], p["hole_offset"], float(fixed["thickness"])
     )
     return (), walls, _light_beside(fixed, boundary, hole + p["light_offset"])
 
 
-def corridor(
-    cfg: Mapping[str, Any],
-    fixed: Mapping[str, Any],
-    p: Mapping[str, float],
-    rng: np.random.Generator,
-) -> Built:
+def corridor(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
     """A funnel into a straight corridor closed at ``end_y``, the light inside it (Fig. 1c).
 
     The corridor is ``width`` wide between its walls' centre lines and ``length`` long; each
     funnel wall runs from the corridor's mouth down and out at ``funnel_angle`` degrees from
     the horizontal until it meets the boundary's side or the height ``funnel_floor``.
     """
-    xmin, _, xmax, _ = cfg["boundary"]
+    fixed, (xmin, _, xmax, _) = cfg["fixed"], cfg["boundary"]
     t, end = float(fixed["thickness"]), float(fixed["end_y"])
     mid, half, mouth = (xmin + xmax) / 2, p["width"] / 2, end - p["length"]
     slope, floor = np.tan(np.radians(p["funnel_angle"])), float(fixed["funnel_floor"])
@@ -144,17 +131,12 @@ def corridor(
     return (), tuple(walls), (mid, end - float(fixed["light_depth"]))
 
 
-def obstacles_wall(
-    cfg: Mapping[str, Any],
-    fixed: Mapping[str, Any],
-    p: Mapping[str, float],
-    rng: np.random.Generator,
-) -> Built:
+def obstacles_wall(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
     """The mixed family: a cylinder lattice in front of a wall with a hole.
 
     The lattice's rows lie between ``field_y0`` and ``field_gap`` below the wall.
     """
-    _, walls, light = wall_hole(cfg, fixed, p, rng)
+    fixed, (_, walls, light) = cfg["fixed"], wall_hole(cfg, p, rng)
     top = p["wall_y"] - float(fixed["field_gap"])
     cylinders = cylinder_field(fixed, p, rng, light, (float(fixed["field_y0"]), top))
     return cylinders, walls, light
