@@ -25,7 +25,7 @@ FAMILIES = ["obstacles", "wall_hole", "corridor", "obstacles_wall"]
 RADIUS, K_MIN = 0.1, 0.2  # conf/robot/default.yaml, conf/rf/universal.yaml
 
 
-def test_every_family_is_shipped():
+def test_every_shipped_family_is_under_test():
     assert known_options("arena_family") == sorted(FAMILIES)
 
 

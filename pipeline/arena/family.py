@@ -18,7 +18,7 @@ corner, and a collision-free path from every start to the light
 
 import argparse
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -139,15 +139,9 @@ def sample_layout(
         cylinders, walls, light = generator(family_cfg, p, np.random.default_rng(seed))
     except LayoutError as e:
         raise LayoutError(f"arena {name} (family {family}): {e}") from None
-    spec = {
-        "name": name,
-        "boundary": family_cfg["boundary"],
-        "light": light,
-        "start": family_cfg["start"],
-        "cylinders": [{"centre": c.centre, "radius": c.radius} for c in cylinders],
-        "walls": [{"start": w.start, "end": w.end, "thickness": w.thickness} for w in walls],
-    }
-    layout = parse_layout(spec)
+    frame = {"name": name, "light": light}
+    frame.update({k: family_cfg[k] for k in ("boundary", "start")})
+    layout = replace(parse_layout(frame), cylinders=cylinders, walls=walls)
     check_solvable(layout, radius, k_min, k_max, float(family_cfg.get("resolution", 0.02)))
     return layout
 
