@@ -6,9 +6,12 @@ equally). :func:`score_train_dir` loads the policy a train stage wrote into its
 ``out_dir`` (as the transfer stage does) and scores it with the robot and RF it was
 trained with; :func:`combine_seeds` gives the mean over training seeds and its percentile
 CI from :func:`~pipeline.skills.stats.hierarchical_bootstrap` (seeds resampled, then each
-chosen seed's starts).
+chosen seed's starts). From the command line, one line per train run and the combined score::
+
+    python -m pipeline.scoring heldout runs/train/obstacles-qlearning-seed{0,1,2}
 """
 
+import argparse
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.agents import registry
-from pipeline.arena.suite import Suite, suite_score
+from pipeline.arena.suite import Suite, load_suite, suite_score
 from pipeline.skills.stats import hierarchical_bootstrap
 
 
@@ -81,3 +84,32 @@ def combine_seeds(
     )
     per_layout = {n: float(np.mean([np.mean(sc[n]) for sc in per_seed])) for n in names}
     return SuiteScore(mean, lo, hi, level, tuple(float(f.mean()) for f in flat), per_layout)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Score the policies of some train runs on a suite and combine them over their seeds."""
+    ap = argparse.ArgumentParser(prog="python -m pipeline.scoring", description=main.__doc__)
+    ap.add_argument("suite", help="a conf/suite name")
+    ap.add_argument("train_dirs", nargs="+", help="train stage out_dirs, one per training seed")
+    ap.add_argument("--agent", default="qlearning", help="the agent that trained them")
+    args = ap.parse_args(argv)
+    try:
+        policies = [registry.load_model(registry.get(args.agent), d) for d in args.train_dirs]
+        suite = load_suite(args.suite)
+    except (ValueError, FileNotFoundError) as e:
+        raise SystemExit(f"error: {e}") from None
+    per_seed = []
+    for path, (policy, meta) in zip(args.train_dirs, policies, strict=True):
+        per_seed.append(suite_score(policy.act, suite, robot=meta["robot"], rf=meta["rf"]))
+        rate = np.mean(np.concatenate(list(per_seed[-1].values())))
+        print(f"{path}: {rate:.3f}", flush=True)
+    s = combine_seeds(per_seed)
+    n = sum(len(v) for v in per_seed[0].values())
+    print(
+        f"suite {suite.name} ({len(suite.layouts)} layouts, {n} starts), {len(per_seed)} seeds: "
+        f"{s.mean:.3f} [{s.lo:.3f}, {s.hi:.3f}] ({s.level:.0%} CI)"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,8 +1,10 @@
 """Evaluation suites: seeded held-out layouts and starts; suite scores and their CI over seeds."""
 
+import re
+
 import numpy as np
 import pytest
-from support import compose_config
+from support import compose_config, run_module
 
 from pipeline.arena.family import load_family, resolve_params
 from pipeline.arena.suite import build_suite, load_suite, suite_score
@@ -122,6 +124,19 @@ def test_a_trained_policy_scores_in_0_1_and_the_same_twice(tmp_path):
     assert 0.0 <= score.lo <= score.mean <= score.hi <= 1.0
     with pytest.raises(FileNotFoundError, match="run the train stage with agent=dqn"):
         score_train_dir(tmp_path / "seed0", suite, agent="dqn")
+    proc = run_module("pipeline.scoring", "smoke", "seed0", "seed1", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stdout.splitlines() if "argv[0]" not in line]  # PyBullet's
+    assert [line.split(":")[0] for line in lines[:2]] == ["seed0", "seed1"]
+    assert re.fullmatch(
+        r"suite smoke \(8 layouts, 32 starts\), 2 seeds: [01]\.\d{3} \[[01]\.\d{3}, [01]\.\d{3}\] "
+        r"\(95% CI\)",
+        lines[2],
+    )
+    missing = run_module("pipeline.scoring", "smoke", "nowhere", cwd=tmp_path)
+    assert missing.returncode == 1 and missing.stderr.splitlines()[-1].startswith(
+        "error: artefact nowhere"
+    )
 
 
 def test_a_policy_that_always_turns_left_never_succeeds():
