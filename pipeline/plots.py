@@ -179,3 +179,31 @@ def layout_figure(layout: Layout, k_min: float, title: str | None = None) -> plt
     ax.set_title(title or f"arena: {layout.name}", fontsize=9)
     ax.legend(loc="lower right", fontsize=7)
     return fig
+
+
+def optimisation_history_figure(values: Sequence[float | None], title: str) -> plt.Figure:
+    """Each trial's objective (None: a failed trial, drawn as an x at 0) and the best so far."""
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    trial = np.arange(len(values))
+    ok = np.array([v is not None for v in values], bool)
+    y = np.array([np.nan if v is None else v for v in values], float)
+    ax.plot(trial[ok], y[ok], "o", color="tab:blue", label="trial")
+    if (~ok).any():
+        ax.plot(trial[~ok], np.zeros((~ok).sum()), "x", color="tab:red", label="failed")
+    best = np.fmax.accumulate(np.where(ok, y, -np.inf))
+    ax.step(trial, np.where(np.isfinite(best), best, np.nan), where="post", color="k",
+            label="best so far")  # fmt: skip
+    ax.set(xlabel="trial", ylabel="suite success rate", title=title)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def importance_figure(importance: Mapping[str, float], title: str) -> plt.Figure:
+    """A horizontal bar per parameter: its share of the objective's explained variation."""
+    names = list(importance)[::-1]
+    fig, ax = plt.subplots(figsize=(5, 0.5 + 0.45 * len(names)))
+    ax.barh(names, [importance[n] for n in names], color="tab:blue")
+    ax.set(xlabel="importance", xlim=(0, 1), title=title)
+    fig.tight_layout()
+    return fig

@@ -23,6 +23,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from pipeline.agents import registry
+from pipeline.config import known_options
 from pipeline.order import OrderSettings
 from pipeline.skills.h2 import H2Settings
 from pipeline.skills.verdict import Thresholds
@@ -233,6 +234,29 @@ class TransferSchema(StudyStageSchema):
     order: OrderSettings = field(default_factory=OrderSettings)
 
 
+@dataclass
+class DesignSchema:
+    """``conf/design.yaml``: one candidate layout of the optimal-environment search."""
+
+    family: str = MISSING
+    suite: Any = MISSING  # conf/suite/<name>.yaml (pipeline.arena.suite.build_suite)
+    layout: dict[str, float] = field(default_factory=dict)  # the family's parameters
+    layout_seed: int = 0
+    copies: int = 64
+    agent: Any = MISSING  # validated by the agent's own schema (agent_<name>_schema)
+    robot: RobotSchema = MISSING
+    rf: RFSchema = MISSING
+    parallel: ParallelSchema = MISSING
+    tracking: TrackingSchema = MISSING
+    eval: EvalSchema = field(default_factory=EvalSchema)
+    arena: ArenaSchema | None = None  # set by the job: the candidate layout
+    seed: int = 0
+    resume: bool = False
+    out_dir: str = MISSING
+    arena_dir: str = "conf/arena"
+    compare: list[str] = field(default_factory=list)
+
+
 #: The primary-config schema of each stage (``<name>_schema`` in the defaults list).
 STAGE_SCHEMAS = {
     "config": ConfigSchema,
@@ -241,6 +265,7 @@ STAGE_SCHEMAS = {
     "verify": VerifySchema,
     "study_stage": StudyStageSchema,
     "transfer": TransferSchema,
+    "design": DesignSchema,
 }
 
 
@@ -276,6 +301,8 @@ def unknown_keys(node: Any, key: str = "") -> Iterator[str]:
 #: Lower bounds of the shared keys: ``(key, bound, whether the bound itself is allowed)``.
 BOUNDS = (
     ("seed", 0, True),
+    ("layout_seed", 0, True),
+    ("copies", 1, True),
     ("eval.episodes", 1, True),
     ("eval.trajectories", 1, True),
     ("eval.paired", 1, True),
@@ -324,6 +351,20 @@ def register() -> None:
         cs.store(name=f"{name}_schema", node=node)
     for name, schema in registry.schemas().items():  # top level: not an option of `agent=`
         cs.store(name=f"agent_{name}_schema", node=schema)
+    for name in known_options("arena_family"):  # conf/design.yaml's `family=` options
+        cs.store(group="family", name=name, node=design_family(name), package="_global_")
+
+
+def design_family(name: str) -> dict[str, Any]:
+    """The ``family=<name>`` option of ``conf/design.yaml``: the name and the defaults.
+
+    ``layout`` holds every parameter of ``conf/arena_family/<name>.yaml`` at its default,
+    so that ``layout.count=9`` overrides one of them (and ``layout.cont=9`` is refused).
+    """
+    from pipeline.arena.family import load_family, param_space
+
+    params = param_space(load_family(name)).values()
+    return {"family": name, "layout": {p.name: p.default for p in params}}
 
 
 register()

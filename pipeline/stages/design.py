@@ -1,0 +1,119 @@
+"""One candidate of the optimal-environment search: ``python -m pipeline.stages.design``.
+
+A job takes a layout of an arena family (``family=obstacles``, its parameters as
+``layout.<name>=...``, missing ones at the family's defaults, and ``layout_seed``), trains
+the agent in it at a fixed budget (``agent.total_steps``) and scores the trained greedy
+policy on a held-out suite (``suite=heldout``): that suite score is the job's objective,
+returned by the Hydra main so that the Optuna sweeper (``-m``,
+``conf/hydra/sweeper/design.yaml``) can maximise it. A parameter out of its range, or a
+layout with no collision-free path, is refused in one line before any training.
+
+Writes into ``out_dir`` what a train run writes (the model, ``arena.png``,
+``learning_curve.csv``, ...), the layout as a ``conf/arena`` file ``<layout name>.yaml``,
+and ``metrics.json`` with the train metrics plus ``design/objective``,
+``suite/success_rate`` and the layout's parameters (``layout/<name>``). One MLflow run per
+job (stage ``design``), the jobs of a search under one parent run.
+"""
+
+import copy
+import logging
+from pathlib import Path
+from typing import Any
+
+import hydra
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from pipeline.arena.family import arena_spec, load_family, resolve_params, sample_layout
+from pipeline.arena.layout import Layout
+from pipeline.arena.suite import Suite, build_suite
+from pipeline.config import container
+from pipeline.io import load_json, save_json
+from pipeline.schema import ArenaSchema
+from pipeline.scoring import score_train_dir
+from pipeline.stages import checkpoint_dir, cli, run_or_exit, tracked_stage
+from pipeline.stages.train import build, train_and_write
+
+log = logging.getLogger(__name__)
+
+OBJECTIVE = "design/objective"
+
+
+def candidate(cfg: DictConfig) -> tuple[Layout, dict[str, float]]:
+    """The job's layout and its full parameter set (ValueError/LayoutError: one line)."""
+    family = load_family(str(cfg.family))
+    params = resolve_params(family, container(cfg.layout))
+    layout = sample_layout(
+        family,
+        params,
+        int(cfg.layout_seed),
+        name=f"design-{cfg.family}",
+        robot=container(cfg.robot),
+        rf=container(cfg.rf),
+    )
+    return layout, params
+
+
+def with_arena(cfg: DictConfig, spec: dict[str, Any]) -> DictConfig:
+    """A copy of ``cfg`` whose ``arena`` is ``spec`` (a ``conf/arena`` mapping)."""
+    out = copy.deepcopy(cfg)
+    out.arena = OmegaConf.merge(OmegaConf.structured(ArenaSchema), spec)  # checked as arenas are
+    return out
+
+
+def train_and_score(
+    cfg: DictConfig, suite: Suite
+) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """Train the agent in ``cfg.arena`` into ``cfg.out_dir``, score it on ``suite``.
+
+    Returns (and writes to ``metrics.json``) the train metrics with ``suite/success_rate``,
+    and the success per start of every suite layout.
+    """
+    batch, agent, config = build(cfg)
+    try:
+        metrics = train_and_write(cfg, batch, agent, config, checkpoint_dir(cfg.out_dir))
+    finally:
+        batch.close()
+    per_layout = score_train_dir(cfg.out_dir, suite, str(cfg.agent.name))
+    metrics["suite/success_rate"] = float(np.mean(np.concatenate(list(per_layout.values()))))
+    save_json(Path(cfg.out_dir) / "metrics.json", metrics)
+    return metrics, per_layout
+
+
+def design_job(cfg: DictConfig, layout: Layout, params: dict[str, float], suite: Suite) -> float:
+    """Train and score in ``layout``; write its arena file and metrics into ``out_dir``."""
+    from pipeline.arena.family import write_arena
+
+    out = Path(cfg.out_dir)
+    metrics, _ = train_and_score(cfg, suite)
+    note = f"Design candidate: family {cfg.family}, layout_seed {cfg.layout_seed}, params {params}"
+    write_arena(out / f"{layout.name}.yaml", layout, int(cfg.copies), note)
+    metrics[OBJECTIVE] = metrics["suite/success_rate"]
+    metrics.update({f"layout/{k}": float(v) for k, v in params.items()})
+    save_json(out / "metrics.json", metrics)
+    log.info("design %s %s: suite %s success rate %.3f", cfg.family, params, suite.name,
+             metrics[OBJECTIVE])  # fmt: skip
+    return metrics[OBJECTIVE]
+
+
+def run(cfg: DictConfig) -> float:
+    """Refuse a bad candidate, build the suite, then train and score inside an MLflow run."""
+    layout, params = candidate(cfg)  # out-of-range or unsolvable: one line, nothing run
+    suite = build_suite(container(cfg.suite), container(cfg.robot), container(cfg.rf))
+    job = with_arena(cfg, arena_spec(layout, int(cfg.copies)))
+    return tracked_stage(lambda c: design_job(c, layout, params, suite), "design")(job)
+
+
+def objective_of(out_dir: str | Path) -> float:
+    """The objective a finished design job wrote into ``out_dir``."""
+    return float(load_json(Path(out_dir) / "metrics.json")[OBJECTIVE])
+
+
+@hydra.main(config_path="../../conf", config_name="design", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    """Hydra entry point; returns the objective (the suite success rate) for the sweeper."""
+    return run_or_exit(run, cfg)
+
+
+if __name__ == "__main__":
+    cli(main)
