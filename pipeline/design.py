@@ -45,14 +45,14 @@ def optuna_storage(url: str) -> Any:
     from optuna.storages import RDBStorage
     from optuna.storages._rdb import models
     from optuna.storages._rdb.storage import _VersionManager
-    from sqlalchemy.orm import scoped_session, sessionmaker
 
     if url.startswith("sqlite:///"):
         Path(url.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
     engine = sqlalchemy.create_engine(url)
     try:
         models.BaseModel.metadata.create_all(engine)
-        versions = _VersionManager(url, engine, scoped_session(sessionmaker(bind=engine)))
+        versions = object.__new__(_VersionManager)  # its __init__ would stamp, uncommitted
+        versions.url = url
         with engine.begin() as connection:
             context = MigrationContext.configure(connection)
             if context.get_current_revision() is None:

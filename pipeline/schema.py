@@ -240,7 +240,7 @@ class DesignSchema:
 
     family: str = MISSING
     suite: Any = MISSING  # conf/suite/<name>.yaml (pipeline.arena.suite.build_suite)
-    layout: dict[str, float] = field(default_factory=dict)  # the family's parameters
+    layout: dict[str, Any] = field(default_factory=dict)  # the family's parameters (numbers)
     layout_seed: int = 0
     copies: int = 64
     agent: Any = MISSING  # validated by the agent's own schema (agent_<name>_schema)

@@ -39,6 +39,16 @@ log = logging.getLogger(__name__)
 OBJECTIVE = "design/objective"
 
 
+def candidate_name(family: str) -> str:
+    """The name of a design job's layout (and of its ``conf/arena`` file in ``out_dir``)."""
+    return f"{family}-candidate"
+
+
+def short(params: dict[str, float]) -> dict[str, float]:
+    """``params`` to 4 significant digits, counts as integers (for notes and logs)."""
+    return {k: int(v) if float(v).is_integer() else float(f"{v:.4g}") for k, v in params.items()}
+
+
 def candidate(cfg: DictConfig) -> tuple[Layout, dict[str, float]]:
     """The job's layout and its full parameter set (ValueError/LayoutError: one line)."""
     family = load_family(str(cfg.family))
@@ -47,7 +57,7 @@ def candidate(cfg: DictConfig) -> tuple[Layout, dict[str, float]]:
         family,
         params,
         int(cfg.layout_seed),
-        name=f"design-{cfg.family}",
+        name=candidate_name(str(cfg.family)),
         robot=container(cfg.robot),
         rf=container(cfg.rf),
     )
@@ -86,12 +96,13 @@ def design_job(cfg: DictConfig, layout: Layout, params: dict[str, float], suite:
 
     out = Path(cfg.out_dir)
     metrics, _ = train_and_score(cfg, suite)
-    note = f"Design candidate: family {cfg.family}, layout_seed {cfg.layout_seed}, params {params}"
+    note = f"Design candidate: family {cfg.family}, layout_seed {cfg.layout_seed}, "
+    note += f"params {short(params)}"
     write_arena(out / f"{layout.name}.yaml", layout, int(cfg.copies), note)
     metrics[OBJECTIVE] = metrics["suite/success_rate"]
     metrics.update({f"layout/{k}": float(v) for k, v in params.items()})
     save_json(out / "metrics.json", metrics)
-    log.info("design %s %s: suite %s success rate %.3f", cfg.family, params, suite.name,
+    log.info("design %s %s: suite %s success rate %.3f", cfg.family, short(params), suite.name,
              metrics[OBJECTIVE])  # fmt: skip
     return metrics[OBJECTIVE]
 

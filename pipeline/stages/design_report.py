@@ -24,14 +24,14 @@ import yaml
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from pipeline.arena.family import arena_spec, write_arena
+from pipeline.arena.family import load_family, write_arena
 from pipeline.arena.layout import parse_layout
 from pipeline.arena.suite import build_suite
 from pipeline.config import container, load_group
 from pipeline.io import load_json, save_figure, save_json, save_text
 from pipeline.plots import importance_figure, optimisation_history_figure
 from pipeline.scoring import combine_seeds
-from pipeline.stages.design import OBJECTIVE, train_and_score, with_arena
+from pipeline.stages.design import OBJECTIVE, candidate_name, short, train_and_score, with_arena
 
 log = logging.getLogger(__name__)
 
@@ -53,19 +53,25 @@ def best_trial(sweep_dir: Path) -> Path:
     return max(dirs, key=lambda d: load_json(d / "metrics.json")[OBJECTIVE])
 
 
+def layout_params(metrics: dict[str, float]) -> dict[str, float]:
+    """The layout parameters a design job recorded in its metrics (``layout/<name>``)."""
+    return short(
+        {k.removeprefix("layout/"): v for k, v in metrics.items() if k.startswith("layout/")}
+    )
+
+
 def write_designed(best: Path, family: str, suite: str, arena_dir: Path) -> Path:
     """The best job's layout as ``<arena_dir>/designed-<suite>.yaml``; its path."""
-    spec = yaml.safe_load((best / f"design-{family}.yaml").read_text())
+    spec = yaml.safe_load((best / f"{candidate_name(family)}.yaml").read_text())
     layout = replace(parse_layout(spec), name=f"designed-{suite}")
     metrics = load_json(best / "metrics.json")
-    params = {k.removeprefix("layout/"): v for k, v in metrics.items() if k.startswith("layout/")}
     path = arena_dir / f"{layout.name}.yaml"
     note = (
-        f"Designed for suite {suite}: family {family}, params {params}\n"
+        f"Designed for suite {suite}: family {family}, params {layout_params(metrics)}\n"
         f"suite success rate {metrics[OBJECTIVE]:.3f} in the search ({best})\n"
         "(python -m pipeline.stages.design -m, pipeline/stages/design_report.py)"
     )
-    write_arena(path, layout, int(spec["copies"]), note)
+    write_arena(path, layout, int(load_family(family)["copies"]), note)
     return path
 
 
@@ -148,7 +154,7 @@ def report(
     arenas.update({name: load_group("arena", name) for name in cfg.compare})
     rows = compare(cfg, arenas, seeds or [int(cfg.seed)], sweep_dir / "compare")
     metrics = load_json(best / "metrics.json")
-    params = {k.removeprefix("layout/"): v for k, v in metrics.items() if k.startswith("layout/")}
+    params = layout_params(metrics)
     text = (
         f"# Design search {sweep_dir.name}: family {family}, suite {suite}\n\n"
         f"{len(trial_dirs(sweep_dir))} finished trials; best: {metrics[OBJECTIVE]:.3f} "
@@ -177,7 +183,9 @@ class DesignReport(Callback):
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Report a finished search from its sweep directory."""
-    ap = argparse.ArgumentParser(prog="python -m pipeline.stages.design_report", description=main.__doc__)
+    ap = argparse.ArgumentParser(
+        prog="python -m pipeline.stages.design_report", description=main.__doc__
+    )
     ap.add_argument("sweep_dir", type=Path, help="the search's hydra.sweep.dir")
     ap.add_argument("--seeds", type=int, nargs="+", help="training seeds of the comparison")
     args = ap.parse_args(argv)
