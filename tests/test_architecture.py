@@ -26,6 +26,7 @@ LAYERS = [
         "pipeline.bench",
         "pipeline.schema",
         "pipeline.scoring",
+        "pipeline.design",
     ),
     ("pipeline.stages", "pipeline"),  # the package root registers the Gymnasium envs
 ]
