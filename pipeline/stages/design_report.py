@@ -36,17 +36,27 @@ from pipeline.stages.design import OBJECTIVE, candidate_name, short, train_and_s
 log = logging.getLogger(__name__)
 
 
+def job_order(path: Path) -> list[Any]:
+    """Sort key of paths below a sweep directory: job 2 before job 10."""
+    return [(0, int(part), "") if part.isdigit() else (1, 0, part) for part in path.parts]
+
+
 def trial_dirs(sweep_dir: Path) -> list[Path]:
     """The out_dirs of the search's finished jobs (a ``metrics.json`` with the objective)."""
     found = []
-    for path in sorted(sweep_dir.glob("*/**/metrics.json")):
+    for path in sorted(sweep_dir.glob("*/**/metrics.json"), key=job_order):
         if path.parts[len(sweep_dir.parts)] != "compare" and OBJECTIVE in load_json(path):
             found.append(path.parent)
     return found
 
 
 def best_trial(sweep_dir: Path) -> Path:
-    """The out_dir of the job with the highest objective (ValueError: no finished job)."""
+    """The out_dir of the job with the highest objective, the first such job on a tie.
+
+    Raises:
+        ValueError: when no job of the search has finished.
+
+    """
     dirs = trial_dirs(sweep_dir)
     if not dirs:
         raise ValueError(f"{sweep_dir}: no finished design job (metrics.json with {OBJECTIVE})")
