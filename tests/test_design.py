@@ -69,6 +69,13 @@ def test_a_sweep_with_optuna_and_ray_writes_a_designed_arena_that_trains(tmp_pat
     assert {r["arena"] for r in report["rows"]} == {"designed-smoke", "obstacles"}
     assert (sweep / "history.png").is_file() and (sweep / "design_report.md").is_file()
 
+    # the report again, from the sweep directory alone, at a fresh training seed
+    again = run_module("pipeline.stages.design_report", str(sweep), "--seeds", "1", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr[-3000:]
+    rows = json.loads((sweep / "design_report-smoke-seeds1.json").read_text())["rows"]
+    assert [r["seeds"] for r in rows] == [[1], [1]]
+    assert (sweep / "compare" / "obstacles-seed1" / "q_table.npz").is_file()
+
     # every trial that ran is one MLflow run under the search's parent
     client = MlflowClient(f"sqlite:///{tmp_path}/mlflow.db")
     runs = client.search_runs([client.get_experiment_by_name("urf-study").experiment_id])

@@ -107,10 +107,14 @@ def study_plots(sweep_dir: Path, storage_url: str, study_name: str) -> dict[str,
 
 
 def compare(
-    cfg: DictConfig, arenas: dict[str, dict[str, Any]], seeds: Sequence[int], out: Path
+    cfg: DictConfig,
+    arenas: dict[str, dict[str, Any]],
+    seeds: Sequence[int],
+    out: Path,
+    suite_cfg: dict[str, Any],
 ) -> list[dict[str, Any]]:
-    """Each arena trained at ``cfg``'s budget at every seed and scored on ``cfg.suite``."""
-    suite = build_suite(container(cfg.suite), container(cfg.robot), container(cfg.rf))
+    """Each arena trained at ``cfg``'s budget at every seed and scored on ``suite_cfg``."""
+    suite = build_suite(suite_cfg, container(cfg.robot), container(cfg.rf))
     rows = []
     for name, spec in arenas.items():
         per_seed, in_arena = [], []
@@ -148,10 +152,14 @@ def report(
     cfg: DictConfig,
     storage_url: str | None = None,
     seeds: Sequence[int] | None = None,
+    suite_cfg: dict[str, Any] | None = None,
 ) -> Path:
     """Everything of the module docstring for the search in ``sweep_dir``; the report's path.
 
-    ``cfg``: the search's task config (its ``multirun.yaml`` without ``hydra``).
+    ``cfg``: the search's task config (its ``multirun.yaml`` without ``hydra``). The
+    comparison trains at ``seeds`` (default: the search's seed) and scores on ``suite_cfg``
+    (default: the search's suite); with either changed, the report is
+    ``design_report-<suite>-seeds<seeds>.md`` (and ``.json``), else ``design_report.md``.
     """
     sweep_dir = Path(sweep_dir)
     family, suite = str(cfg.family), str(cfg.suite.name)
@@ -162,20 +170,27 @@ def report(
     importance = study_plots(sweep_dir, url, f"design-{family}-{suite}")
     arenas = {designed.stem: yaml.safe_load(designed.read_text())}
     arenas.update({name: load_group("arena", name) for name in cfg.compare})
-    rows = compare(cfg, arenas, seeds or [int(cfg.seed)], sweep_dir / "compare")
+    seeds = list(seeds or [int(cfg.seed)])
+    suite_cfg = suite_cfg or container(cfg.suite)
+    rows = compare(cfg, arenas, seeds, sweep_dir / "compare", suite_cfg)
+    judged = str(suite_cfg["name"])
+    stem = "design_report"
+    if (judged, seeds) != (suite, [int(cfg.seed)]):
+        stem += f"-{judged}-seeds{'_'.join(map(str, seeds))}"
     metrics = load_json(best / "metrics.json")
     params = layout_params(metrics)
     text = (
         f"# Design search {sweep_dir.name}: family {family}, suite {suite}\n\n"
+        f"Comparison on suite {judged}, training seeds {seeds}.\n\n"
         f"{len(trial_dirs(sweep_dir))} finished trials; best: {metrics[OBJECTIVE]:.3f} "
         f"with {params} ({best})\n\nParameter importance (mean decrease in impurity): "
         f"{', '.join(f'{k} {v:.2f}' for k, v in importance.items()) or 'n/a'}\n\n"
-        f"{table(rows, suite)}\n"
+        f"{table(rows, judged)}\n"
     )
-    save_text(sweep_dir / "design_report.md", text)
-    save_json(sweep_dir / "design_report.json", {"best": str(best), "params": params, "rows": rows})
+    save_text(sweep_dir / f"{stem}.md", text)
+    save_json(sweep_dir / f"{stem}.json", {"best": str(best), "params": params, "rows": rows})
     print(text, flush=True)
-    return sweep_dir / "design_report.md"
+    return sweep_dir / f"{stem}.md"
 
 
 class DesignReport(Callback):
@@ -198,6 +213,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     )
     ap.add_argument("sweep_dir", type=Path, help="the search's hydra.sweep.dir")
     ap.add_argument("--seeds", type=int, nargs="+", help="training seeds of the comparison")
+    ap.add_argument("--suite", help="a conf/suite name to compare on (default: the search's)")
     args = ap.parse_args(argv)
     saved = args.sweep_dir / "multirun.yaml"
     if not saved.is_file():
@@ -205,7 +221,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     cfg = OmegaConf.load(saved)
     task = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
     try:
-        report(args.sweep_dir, task, seeds=args.seeds)
+        suite_cfg = load_group("suite", args.suite) if args.suite else None
+        report(args.sweep_dir, task, seeds=args.seeds, suite_cfg=suite_cfg)
     except ValueError as e:
         raise SystemExit(f"error: {e}") from None
 
