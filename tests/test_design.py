@@ -12,6 +12,9 @@ from support import run_module
 from pipeline.arena.family import load_family, param_space
 from pipeline.arena.layout import parse_layout
 from pipeline.design import load_study, suggest_layout
+from pipeline.io import load_json
+from pipeline.stages.design import OBJECTIVE, UNUSABLE
+from pipeline.stages.design_report import trial_dirs
 
 TINY = [
     "suite=smoke",
@@ -64,7 +67,9 @@ def test_a_sweep_with_optuna_and_ray_writes_a_designed_arena_that_trains(tmp_pat
 
     # the study is stored: 2 trials, the best one the report's
     study = load_study(f"sqlite:///{sweep}/optuna.db", "design-obstacles-smoke")
-    assert len(study.trials) == 2
+    assert [t.state.name for t in study.trials] == ["COMPLETE", "COMPLETE"]
+    # TPE's first proposal (seed 0) has more cylinders than lattice sites: it scores 0
+    assert study.trials[0].value == UNUSABLE and not (sweep / "0" / "design").exists()
     report = json.loads((sweep / "design_report.json").read_text())
     assert {r["arena"] for r in report["rows"]} == {"designed-smoke", "obstacles"}
     assert (sweep / "history.png").is_file() and (sweep / "design_report.md").is_file()
@@ -80,13 +85,13 @@ def test_a_sweep_with_optuna_and_ray_writes_a_designed_arena_that_trains(tmp_pat
     client = MlflowClient(f"sqlite:///{tmp_path}/mlflow.db")
     runs = client.search_runs([client.get_experiment_by_name("urf-study").experiment_id])
     children = [r for r in runs if r.data.tags.get("is_parent") != "true"]
-    done = [t for t in study.trials if t.state.name == "COMPLETE"]
-    assert len(children) == len(done) >= 1
+    trained = [load_json(d / "metrics.json")[OBJECTIVE] for d in trial_dirs(sweep)]
+    assert len(children) == len(trained) >= 1
     assert {r.data.tags["stage"] for r in children} == {"design"}
     assert len({r.data.tags["mlflow.parentRunId"] for r in children}) == 1
-    assert sorted(r.data.metrics["design/objective"] for r in children) == sorted(
-        t.value for t in done
-    )
+    assert sorted(r.data.metrics[OBJECTIVE] for r in children) == sorted(trained)
+    assert all("arena.png" in {a.path for a in client.list_artifacts(r.info.run_id)}
+               for r in children)  # fmt: skip
 
     # the best layout is a conf/arena file that loads and trains
     designed = tmp_path / "conf" / "arena" / "designed-smoke.yaml"

@@ -6,7 +6,9 @@ the agent in it at a fixed budget (``agent.total_steps``) and scores the trained
 policy on a held-out suite (``suite=heldout``): that suite score is the job's objective,
 returned by the Hydra main so that the Optuna sweeper (``-m``,
 ``conf/hydra/sweeper/design.yaml``) can maximise it. A parameter out of its range, or a
-layout with no collision-free path, is refused in one line before any training.
+layout the family refuses (no collision-free path, more cylinders than sites), is refused
+in one line before any training; in a search, such a layout instead scores
+:data:`UNUSABLE` (0), so that the sampler learns to avoid it.
 
 Writes into ``out_dir`` what a train run writes (the model, ``arena.png``,
 ``learning_curve.csv``, ...), the layout as a ``conf/arena`` file ``<layout name>.yaml``,
@@ -25,7 +27,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from pipeline.arena.family import arena_spec, load_family, resolve_params, sample_layout
-from pipeline.arena.layout import Layout
+from pipeline.arena.layout import Layout, LayoutError
 from pipeline.arena.suite import Suite, build_suite
 from pipeline.config import container
 from pipeline.io import load_json, save_json
@@ -33,10 +35,12 @@ from pipeline.schema import ArenaSchema
 from pipeline.scoring import score_train_dir
 from pipeline.stages import checkpoint_dir, cli, run_or_exit, tracked_stage
 from pipeline.stages.train import build, train_and_write
+from pipeline.sweep import in_multirun
 
 log = logging.getLogger(__name__)
 
 OBJECTIVE = "design/objective"
+UNUSABLE = 0.0  # the objective of a layout a search proposes that the family refuses
 
 
 def candidate_name(family: str) -> str:
@@ -109,7 +113,13 @@ def design_job(cfg: DictConfig, layout: Layout, params: dict[str, float], suite:
 
 def run(cfg: DictConfig) -> float:
     """Refuse a bad candidate, build the suite, then train and score inside an MLflow run."""
-    layout, params = candidate(cfg)  # out-of-range or unsolvable: one line, nothing run
+    try:
+        layout, params = candidate(cfg)  # out of range or unusable: one line, nothing run
+    except LayoutError as e:
+        if not in_multirun():
+            raise
+        log.warning("%s: scored %s, an unusable layout teaches nothing", e, UNUSABLE)
+        return UNUSABLE  # a search learns to avoid it (a failed trial would teach TPE nothing)
     suite = build_suite(container(cfg.suite), container(cfg.robot), container(cfg.rf))
     job = with_arena(cfg, arena_spec(layout, int(cfg.copies)))
     return tracked_stage(lambda c: design_job(c, layout, params, suite), "design")(job)

@@ -193,15 +193,28 @@ def report(
     return sweep_dir / f"{stem}.md"
 
 
+CONFIG = "design_config.yaml"  # the search's task config, saved in its sweep directory
+
+
+def task_config(config: DictConfig) -> DictConfig:
+    """``config`` without its ``hydra`` node."""
+    return OmegaConf.masked_copy(config, [k for k in config if k != "hydra"])
+
+
 class DesignReport(Callback):
-    """Write the search's report when it ends (``conf/design.yaml``'s callback)."""
+    """Save the search's config when it starts, write its report when it ends."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        """``design_config.yaml`` in the sweep directory: what the report CLI reads."""
+        sweep_dir = Path(config.hydra.sweep.dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        save_text(sweep_dir / CONFIG, OmegaConf.to_yaml(task_config(config)))
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         """The report of this sweep, with the study at the sweeper's storage."""
         storage = OmegaConf.select(config, "hydra.sweeper.storage.url")
-        task = OmegaConf.masked_copy(config, [k for k in config if k != "hydra"])
         try:
-            report(config.hydra.sweep.dir, task, storage)
+            report(config.hydra.sweep.dir, task_config(config), storage)
         except ValueError as e:  # e.g. every trial failed: say so, do not hide the sweep's end
             log.error("design report: %s", e)
 
@@ -215,11 +228,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--seeds", type=int, nargs="+", help="training seeds of the comparison")
     ap.add_argument("--suite", help="a conf/suite name to compare on (default: the search's)")
     args = ap.parse_args(argv)
-    saved = args.sweep_dir / "multirun.yaml"
+    saved = args.sweep_dir / CONFIG
     if not saved.is_file():
         raise SystemExit(f"error: {saved} not found: give the sweep directory of a design search")
-    cfg = OmegaConf.load(saved)
-    task = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
+    task = OmegaConf.load(saved)
     try:
         suite_cfg = load_group("suite", args.suite) if args.suite else None
         report(args.sweep_dir, task, seeds=args.seeds, suite_cfg=suite_cfg)
