@@ -227,11 +227,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("sweep_dir", type=Path, help="the search's hydra.sweep.dir")
     ap.add_argument("--seeds", type=int, nargs="+", help="training seeds of the comparison")
     ap.add_argument("--suite", help="a conf/suite name to compare on (default: the search's)")
+    ap.add_argument("--compare", nargs="+", help="conf/arena names (default: the search's)")
     args = ap.parse_args(argv)
     saved = args.sweep_dir / CONFIG
     if not saved.is_file():
         raise SystemExit(f"error: {saved} not found: give the sweep directory of a design search")
     task = OmegaConf.load(saved)
+    if args.compare:
+        task.compare = args.compare
     try:
         suite_cfg = load_group("suite", args.suite) if args.suite else None
         report(args.sweep_dir, task, seeds=args.seeds, suite_cfg=suite_cfg)
