@@ -229,6 +229,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--suite", help="a conf/suite name to compare on (default: the search's)")
     ap.add_argument("--compare", nargs="+", help="conf/arena names (default: the search's)")
     args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s] %(message)s")
     saved = args.sweep_dir / CONFIG
     if not saved.is_file():
         raise SystemExit(f"error: {saved} not found: give the sweep directory of a design search")
