@@ -48,16 +48,8 @@ def learner(cfg: DQNConfig, n: int = 4000):
 
 
 def torchrl_grad_step(parts, cfg: DQNConfig) -> float:
-    """grad_step as it was with TorchRL's DQNLoss computing the loss."""
-    sample = parts.buffer.sample()
-    sample.set(("next", "reward"), sample.get(("next", "reward")) * cfg.loss.reward_scale)
-    loss = parts.loss(sample)["loss"]
-    parts.optim.zero_grad()
-    loss.backward()
-    torch.nn.utils.clip_grad_norm_(parts.loss.parameters(), cfg.optim.max_grad_norm)
-    parts.optim.step()
-    parts.target.step()
-    return float(loss.detach())
+    """grad_step with TorchRL's DQNLoss computing the loss, as it did before."""
+    return grad_step(parts, cfg, loss_of=lambda sample: parts.loss(sample)["loss"])
 
 
 @pytest.mark.parametrize("case", CASES)

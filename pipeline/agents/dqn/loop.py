@@ -127,14 +127,22 @@ class LocalSource:
         self.env.close(raise_if_closed=False)
 
 
-def grad_step(learner: Learner, cfg: DQNConfig) -> float:
+def grad_step(
+    learner: Learner, cfg: DQNConfig, loss_of: Callable[[Any], torch.Tensor] | None = None
+) -> float:
     """One Adam step on a replay sample, then a soft target update; returns the loss.
 
-    The loss is ``DQNLoss``'s, computed as plain tensor maths (:mod:`.loss`).
+    The loss of the sample is ``DQNLoss``'s, computed as plain tensor maths (:mod:`.loss`);
+    ``loss_of`` replaces it (e.g. ``lambda s: learner.loss(s)["loss"]``, TorchRL's own).
     """
     sample = learner.buffer.sample()
     sample.set(("next", "reward"), sample.get(("next", "reward")) * cfg.loss.reward_scale)
-    loss = dqn_loss(learner.net, learner.loss, sample, cfg.loss.double_dqn, cfg.loss.loss_function)
+    if loss_of is None:
+        loss = dqn_loss(
+            learner.net, learner.loss, sample, cfg.loss.double_dqn, cfg.loss.loss_function
+        )
+    else:
+        loss = loss_of(sample)
     learner.optim.zero_grad()
     loss.backward()
     torch.nn.utils.clip_grad_norm_(learner.loss.parameters(), cfg.optim.max_grad_norm)
