@@ -8,7 +8,7 @@ from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.layout import LayoutError, load_layout, parse_layout, validate_layout
 from pipeline.config import load_group
 
-SHIPPED = ["obstacles", "wall_hole", "corridor", "open"]
+SHIPPED = ["obstacles", "wall_hole", "corridor", "open", "designed-heldout"]
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -17,7 +17,8 @@ def test_shipped_layouts_are_valid(name):
 
 
 def test_unknown_arena_lists_the_known_ones():
-    with pytest.raises(ValueError, match="unknown arena 'maze'; known: corridor, obstacles"):
+    known = ", ".join(sorted(SHIPPED))  # every file of conf/arena
+    with pytest.raises(ValueError, match=f"^unknown arena 'maze'; known: {known}$"):
         load_layout("maze")
 
 
