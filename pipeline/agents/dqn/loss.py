@@ -1,8 +1,9 @@
-"""The DQN loss as plain tensor maths: TorchRL's ``DQNLoss``, bit for bit, in a third of its time.
+"""The DQN loss as plain tensor maths: TorchRL's ``DQNLoss``, bit for bit, a third of its cost.
 
 ``DQNLoss`` (kept in :class:`~pipeline.agents.dqn.parts.Learner`: it owns the target
 network's parameters, which ``SoftUpdate`` moves, and the discount) wraps each forward in
-TensorDict bookkeeping that cost two thirds of a gradient step on this small network.
+TensorDict bookkeeping: its forward took 2.7 ms of CPU time against 0.9 ms for the same maths,
+about a third of a gradient step on this small network (docs/benchmarks.md).
 :func:`dqn_loss` computes the same numbers from the same parameters with the same
 operations (``tests/test_dqn.py`` checks the losses, gradients and trained parameters equal
 ``DQNLoss``'s exactly, for every loss function, with and without double DQN and n-step
