@@ -5,7 +5,7 @@ network's parameters, which ``SoftUpdate`` moves, and the discount) wraps each f
 TensorDict bookkeeping: its forward took 2.7 ms of CPU time against 0.9 ms for the same maths,
 about a third of a gradient step on this small network (docs/benchmarks.md).
 :func:`dqn_loss` computes the same numbers from the same parameters with the same
-operations (``tests/test_dqn.py`` checks the losses, gradients and trained parameters equal
+operations (``tests/test_dqn_loss.py`` checks the losses, gradients and trained parameters equal
 ``DQNLoss``'s exactly, for every loss function, with and without double DQN and n-step
 returns):
 
