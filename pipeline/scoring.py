@@ -57,6 +57,11 @@ def score_train_dir(
     return suite_score(policy.act, suite, robot=meta["robot"], rf=meta["rf"])
 
 
+def success_rate(per_layout: Mapping[str, np.ndarray]) -> float:
+    """One seed's suite score: its success rate over every start of every suite layout."""
+    return float(np.mean(np.concatenate(list(per_layout.values()))))
+
+
 def combine_seeds(
     per_seed: Sequence[Mapping[str, np.ndarray]],
     level: float = 0.95,
@@ -101,7 +106,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     per_seed = []
     for path, (policy, meta) in zip(args.train_dirs, policies, strict=True):
         per_seed.append(suite_score(policy.act, suite, robot=meta["robot"], rf=meta["rf"]))
-        rate = np.mean(np.concatenate(list(per_seed[-1].values())))
+        rate = success_rate(per_seed[-1])
         print(f"{path}: {rate:.3f}", flush=True)
     s = combine_seeds(per_seed)
     n = sum(len(v) for v in per_seed[0].values())

@@ -32,7 +32,7 @@ from pipeline.arena.suite import Suite, build_suite
 from pipeline.config import container
 from pipeline.io import load_json, save_json
 from pipeline.schema import ArenaSchema
-from pipeline.scoring import score_train_dir
+from pipeline.scoring import score_train_dir, success_rate
 from pipeline.stages import checkpoint_dir, cli, run_or_exit, tracked_stage
 from pipeline.stages.train import build, train_and_write
 from pipeline.sweep import in_multirun
@@ -89,7 +89,7 @@ def train_and_score(
     finally:
         batch.close()
     per_layout = score_train_dir(cfg.out_dir, suite, str(cfg.agent.name))
-    metrics["suite/success_rate"] = float(np.mean(np.concatenate(list(per_layout.values()))))
+    metrics["suite/success_rate"] = success_rate(per_layout)
     save_json(Path(cfg.out_dir) / "metrics.json", metrics)
     return metrics, per_layout
 
