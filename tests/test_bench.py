@@ -60,3 +60,14 @@ def test_study_benchmark_counts_overlapping_runs_once_and_the_time_between_them(
 def test_study_benchmark_refuses_a_directory_that_is_no_checkout(tmp_path):
     proc = bench("study", "--dir", str(tmp_path))
     assert proc.returncode == 1 and "has no dvc.yaml" in proc.stderr
+
+
+def test_scale_benchmark_prints_its_table_against_the_in_process_learner():
+    proc = bench(
+        "scale", "--workers", "1", "--seconds", "0.5", "--copies", "8", "--round-ticks", "10"
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = [line for line in proc.stdout.splitlines() if line.startswith("| ")]
+    assert rows[0] == "| W workers | robot-steps/s | x in-process | x W=1 |"
+    assert rows[1].startswith("| in-process | ") and rows[1].endswith(" | 1.00x | – |")
+    assert rows[2].startswith("| 1 | ") and rows[2].endswith(" | 1.00x |")

@@ -121,15 +121,24 @@ class Collector:
 
 
 class LocalPool:
-    """One in-process collector; its batch also serves the policy selection."""
+    """One in-process collector; its batch also serves the policy selection.
+
+    :meth:`submit` only notes the round: :meth:`gather` collects it then, on the Q-table as
+    it is at that moment (with every update so far), so a local run is plain online
+    Q-learning whatever the order of the calls.
+    """
 
     def __init__(self, collector: Collector):
         self.collector = collector
         self.copies = collector.batch.copies
 
-    def collect(self, q: np.ndarray, epsilon: float, ticks: int) -> list[Rollout]:
-        """One round of experience."""
-        return [self.collector.collect(q, epsilon, ticks)]
+    def submit(self, q: np.ndarray, epsilon: float, ticks: int) -> tuple[np.ndarray, float, int]:
+        """A round to collect at :meth:`gather`."""
+        return q, epsilon, ticks
+
+    def gather(self, round_: tuple[np.ndarray, float, int]) -> list[Rollout]:
+        """Collect the round now."""
+        return [self.collector.collect(*round_)]
 
     def after_validation(self) -> None:
         """The validation episodes took over the copies: start fresh training episodes."""
@@ -146,10 +155,12 @@ def learn(
 ) -> TrainResult:
     """Q-learning from the rounds of experience of ``pool`` (``pool.copies`` copies in all).
 
-    Each round, every collector acts ``round_ticks`` ticks on the current Q; the learner
-    then applies the round tick by tick, the transitions of all collectors at one tick in
-    one :func:`q_update`. With one in-process collector and ``round_ticks=1`` this is
-    plain online Q-learning over K copies.
+    Each round, every collector acts ``round_ticks`` ticks on the Q-table it was given; the
+    learner then applies the round tick by tick, the transitions of all collectors at one
+    tick in one :func:`q_update`. The next round is submitted before the learner applies
+    this one, so Ray workers collect while it learns (their acting Q-table is then up to two
+    rounds old); a :class:`LocalPool` collects at :meth:`~LocalPool.gather`, so with
+    ``round_ticks=1`` this is plain online Q-learning over K copies.
     """
     k = pool.copies
     q = np.full((disc.n_states, n_actions), cfg.q_init, dtype=np.float64)
@@ -158,10 +169,17 @@ def learn(
     curve = Curve(cfg, ticks * k)
     greedy_success = float("nan")
     last_select = 0
-    for first in range(0, ticks, round_ticks):
-        n = min(round_ticks, ticks - first)
-        eps = linear_schedule(cfg.epsilon_start, cfg.epsilon_end, first / ticks)
-        rollouts = pool.collect(q, eps, n)
+    rounds = [(first, min(round_ticks, ticks - first)) for first in range(0, ticks, round_ticks)]
+
+    def epsilon(first: int) -> float:
+        return linear_schedule(cfg.epsilon_start, cfg.epsilon_end, first / ticks)
+
+    pending = pool.submit(q, epsilon(0), rounds[0][1])
+    for i, (first, n) in enumerate(rounds):
+        eps = epsilon(first)
+        rollouts = pool.gather(pending)
+        if i + 1 < len(rounds):
+            pending = pool.submit(q, epsilon(rounds[i + 1][0]), rounds[i + 1][1])
         for t in range(n):
             alpha = linear_schedule(cfg.alpha_start, cfg.alpha_end, (first + t) / ticks)
             q_update(

@@ -5,8 +5,9 @@ copies. A round: the learner ``ray.put``s the Q-table once; every worker acts
 epsilon-greedily on it for ``round_ticks`` ticks and sends back its transitions (state
 indices, actions, rewards, successors, terminal flags); the learner applies them tick by
 tick, the W*K transitions of one tick in one averaged update
-(:func:`~pipeline.agents.tabular.learner.learn`). Only the acting policy is stale (by at
-most one round); the updates are the single-process ones over W*K copies.
+(:func:`~pipeline.agents.tabular.learner.learn`). The learner submits the next round before
+it applies the one it got, so the workers collect while it learns. Only the acting policy
+is stale (by at most two rounds); the updates are the single-process ones over W*K copies.
 
 A worker that dies is restarted by Ray (``max_restarts``) and its round is collected
 again, so the job keeps its full step budget; a worker that cannot be restarted, or a
@@ -16,6 +17,7 @@ round that takes longer than ``round_timeout_s``, fails the job with a clear mes
 import logging
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -57,6 +59,16 @@ class ArenaWorker:
         return ray.get_runtime_context().get_node_id()
 
 
+@dataclass
+class Round:
+    """A submitted round: its inputs (to collect again after a restart) and the open calls."""
+
+    q_ref: Any
+    epsilon: float
+    ticks: int
+    pending: dict[Any, int]  # object ref -> worker index
+
+
 class RayPool:
     """W Ray arena workers; quacks like :class:`~pipeline.agents.tabular.learner.LocalPool`."""
 
@@ -86,10 +98,15 @@ class RayPool:
         """Where each worker runs."""
         return ray.get([a.node_id.remote() for a in self.actors], timeout=self.timeout_s)
 
-    def collect(self, q: np.ndarray, epsilon: float, ticks: int) -> list[Rollout]:
-        """One round from every worker, re-collecting the rounds of workers that died."""
+    def submit(self, q: np.ndarray, epsilon: float, ticks: int) -> "Round":
+        """Start a round on every worker, acting on ``q`` as it is now."""
         q_ref = ray.put(q)
         pending = {a.collect.remote(q_ref, epsilon, ticks): i for i, a in enumerate(self.actors)}
+        return Round(q_ref, epsilon, ticks, pending)
+
+    def gather(self, round_: "Round") -> list[Rollout]:
+        """The round's rollouts, one per worker, re-collecting the rounds of workers that died."""
+        pending = round_.pending
         results: list[Rollout | None] = [None] * len(self.actors)
         restarting: set[int] = set()
         while pending:
@@ -118,7 +135,8 @@ class RayPool:
                         self.restarts,
                     )
                 time.sleep(0.5)
-                pending[self.actors[i].collect.remote(q_ref, epsilon, ticks)] = i
+                retry = self.actors[i].collect.remote(round_.q_ref, round_.epsilon, round_.ticks)
+                pending[retry] = i
             else:
                 restarting.discard(i)
         return results  # type: ignore[return-value]
