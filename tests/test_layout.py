@@ -1,4 +1,6 @@
 import copy
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -134,3 +136,18 @@ def test_rays_that_hit_an_obstacle_meet_its_rectangle(rng):
         )
         assert hits.any() and not (hits & ~met).any(), name
         assert (~met).any(), name  # and some rays are culled
+
+
+def test_building_arenas_prints_nothing_on_standard_output():
+    """PyBullet's C code prints ``argv[0]=`` at every connect; a suite of 80 layouts would
+    print it 80 times. The arena's own output (the print after it) still gets through."""
+    code = (
+        "from pipeline.arena.episodes import make_arena_batch\n"
+        "for name in ('obstacles', 'corridor'):\n"
+        "    make_arena_batch(name, copies=2).close()\n"
+        "print('built')\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    ).stdout
+    assert out == "built\n"

@@ -27,6 +27,9 @@ each other. Bullet tests a ray
 obstacles and pass through robots, so they can start at the robot centre.
 """
 
+import ctypes
+import os
+import sys
 import time
 from operator import itemgetter
 
@@ -48,6 +51,26 @@ CULL_PAD = 0.05
 CULL_MIN_ROBOTS = 32
 
 
+def connect_direct() -> BulletClient:
+    """A ``p.DIRECT`` client, without the ``argv[0]=`` line PyBullet's C code prints.
+
+    PyBullet prints it on the process's standard output at every connect, so a command
+    that builds many arenas (a suite score, a search) would print it once per layout.
+    """
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+            try:
+                return BulletClient(connection_mode=p.DIRECT)
+            finally:
+                ctypes.CDLL(None).fflush(None)  # C's buffer, while it still goes to null
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 class BatchedArena:
     """K arena copies and their robots in one ``BulletClient(p.DIRECT)``.
 
@@ -65,7 +88,7 @@ class BatchedArena:
             raise ValueError(f"arena.copies must be >= 1, got {copies}")
         self.layout, self.robot, self.copies = layout, robot, copies
         self.num_threads = num_threads
-        self.client = BulletClient(connection_mode=p.DIRECT)
+        self.client = connect_direct()
         self._cid = self.client._client  # the hot paths call pybullet directly
         self.offsets = self._offsets(copies)
         self.z = robot.radius
