@@ -36,7 +36,9 @@ def main(argv: list[str] | None = None) -> None:
         default=1,
         help="PyBullet ray-batch threads (1: one core, 0: all cores)",
     )
-    p_scale = sub.add_parser("scale", help="one training job with W = 1, 2 Ray arena workers")
+    p_scale = sub.add_parser(
+        "scale", help="a training job in-process, then on W = 1, 2 Ray workers"
+    )
     p_scale.add_argument("--arena", default="obstacles")
     p_scale.add_argument("--workers", default="1,2", help="comma-separated W values")
     p_scale.add_argument("--copies", type=int, default=64, help="K copies per worker")
