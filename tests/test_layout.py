@@ -12,7 +12,10 @@ from pipeline.config import load_group
 
 SHIPPED = ["obstacles", "wall_hole", "corridor", "open", "designed-heldout"]
 SHIPPED += [  # the family samples that docs/order.md orders with the paper arenas
-    "sample-obstacles-3", "sample-wall_hole-1", "sample-obstacles_wall-0", "sample-corridor-2",
+    "sample-obstacles-3",
+    "sample-wall_hole-1",
+    "sample-obstacles_wall-0",
+    "sample-corridor-2",
 ]
 
 
