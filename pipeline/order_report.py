@@ -5,13 +5,14 @@ each agent (``order.png``); the report stage turns ``order.json`` into
 :func:`order_table`, one plain sentence per pair of arenas.
 """
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from pipeline.order import Comparison, Order, levels  # noqa: E402
 from pipeline.plots import MAX_WIDTH_IN  # noqa: E402
@@ -23,19 +24,52 @@ def edge_label(c: Comparison, implied: bool, sep: str = " ") -> str:
     return f"{c.d:+.2f}{sep}[{c.lo:+.2f}, {c.hi:+.2f}]" + (f"{sep}(implied)" if implied else "")
 
 
-def positions(order: Order) -> dict[int, tuple[float, float]]:
-    """Where each class sits in the panel (0..1): rows by :func:`~pipeline.order.levels`.
+#: Text sizes (points) of the figure: class boxes, edge labels, the notes under a panel.
+BOX_PT, EDGE_PT, NOTE_PT = 9, 7, 6.5
+#: More incomparable pairs than this are listed under the panel, not drawn as arcs.
+MAX_ARCS = 6
+MIN_PANEL_IN = 5.3  # a panel's width, inches, when its boxes and notes need less
+LABEL_DROP_IN = 0.6  # an edge's label sits this far below its upper box (or half-way)
 
-    Classes of one row alternate a little up and down, so that a dashed line between two
-    of them does not run through a third.
+
+def box_label(cls: Sequence[str]) -> str:
+    """A class's box: its arenas, ``A ~ B``."""
+    return " ~ ".join(cls)
+
+
+def box_width_in(label: str) -> float:
+    """About how wide a box is drawn, in inches: 0.55 em a character, padding and a gap."""
+    return 0.55 * BOX_PT / 72 * len(label) + 0.35
+
+
+def panel_width_in(order: Order) -> float:
+    """Wide enough for the widest row of boxes side by side and for the longest note line."""
+    rows = levels(len(order.classes), order.hasse)
+    boxes = max(
+        sum(box_width_in(box_label(order.classes[k])) for k, r in enumerate(rows) if r == row)
+        for row in set(rows)
+    )
+    notes = max((len(line) for line in incomparable_notes(order)), default=0) * 0.6 * NOTE_PT / 72
+    return max(MIN_PANEL_IN, boxes + 0.3, notes + 0.3)
+
+
+def positions(order: Order, width_in: float, height_in: float) -> dict[int, tuple[float, float]]:
+    """Where each class sits in a panel of ``width_in`` x ``height_in`` (as 0..1 fractions).
+
+    Rows by :func:`~pipeline.order.levels`; in a row each box gets room for its label
+    (:func:`box_width_in`), the row centred. Classes of a row of three or more alternate a
+    little up and down, so that a line between two of them does not run through a third.
     """
     rows = levels(len(order.classes), order.hasse)
     xy = {}
     for row in sorted(set(rows)):
         members = [k for k, r in enumerate(rows) if r == row]
-        for n, k in enumerate(members):
-            wobble = 0.08 * (n % 2 - 0.5) if len(members) > 2 else 0.0
-            xy[k] = ((n + 1) / (len(members) + 1), 1 - (row + 0.5) / (max(rows) + 1) + wobble)
+        widths = np.array([box_width_in(box_label(order.classes[k])) for k in members])
+        span = max(width_in, widths.sum())
+        centres = (span - widths.sum()) / 2 + np.cumsum(widths) - widths / 2
+        for n, (k, x) in enumerate(zip(members, centres, strict=True)):
+            wobble = 0.3 / height_in * (n % 2 - 0.5) if len(members) > 2 else 0.0
+            xy[k] = (float(x / span), 1 - (row + 0.5) / (max(rows) + 1) + wobble)
     return xy
 
 
@@ -52,11 +86,11 @@ def incomparable_notes(order: Order) -> list[str]:
     ]
 
 
-def draw_order(ax: plt.Axes, order: Order) -> None:
-    """One Hasse diagram onto ``ax`` (see :func:`order_figure`)."""
-    xy = positions(order)
+def draw_order(ax: plt.Axes, order: Order, width_in: float, height_in: float) -> None:
+    """One Hasse diagram onto ``ax`` of ``width_in`` x ``height_in`` (see :func:`order_figure`)."""
+    xy = positions(order, width_in, height_in)
     where = {a: k for k, cls in enumerate(order.classes) for a in cls}
-    for a, b in order.incomparable:
+    for a, b in order.incomparable if len(order.incomparable) <= MAX_ARCS else []:
         ax.annotate(
             "", xy[where[b]], xy[where[a]],
             arrowprops={"arrowstyle": "-", "ls": "--", "color": "0.6", "lw": 1,
@@ -71,10 +105,12 @@ def draw_order(ax: plt.Axes, order: Order) -> None:
                         "shrinkA": 12, "shrinkB": 12},
         )  # fmt: skip
         label = edge_label(order.comparison(a, b), (a, b) in order.implied, "\n")
-        ax.text((x0 + x1) / 2, (y0 + y1) / 2, label, fontsize=7, ha="center",
+        # the label sits in the gap under the upper box, not over a box of a row between
+        t = min(0.5, LABEL_DROP_IN / height_in / max(y0 - y1, 1e-9))
+        ax.text(x0 + t * (x1 - x0), y0 + t * (y1 - y0), label, fontsize=EDGE_PT, ha="center",
                 va="center", bbox={"fc": "white", "ec": "none", "alpha": 0.85})  # fmt: skip
     for k, cls in enumerate(order.classes):
-        ax.text(*xy[k], " ~ ".join(cls), ha="center", va="center", fontsize=9, zorder=3,
+        ax.text(*xy[k], box_label(cls), ha="center", va="center", fontsize=BOX_PT, zorder=3,
                 bbox={"boxstyle": "round", "fc": "lightyellow", "ec": "black"})  # fmt: skip
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1)
@@ -86,29 +122,42 @@ def order_figure(orders: Mapping[str, Order]) -> plt.Figure:
 
     A solid arrow runs from a class to each class it covers, labelled with the paired
     difference ``d [CI]`` of the upper class's policy in the lower class's arena (the first
-    member of each); a dashed grey arc joins an incomparable pair, whose numbers (both
-    directions) are listed under the panel.
+    member of each). The numbers of both directions of each incomparable pair are listed
+    under the panel; up to :data:`MAX_ARCS` such pairs are also joined by a dashed grey arc
+    (more would hide the order). Each panel is as wide as its widest row of boxes needs
+    (:func:`panel_width_in`); panels that do not fit the page side by side are stacked.
     """
     agents = list(orders)
     rows = max(max(levels(len(o.classes), o.hasse), default=0) for o in orders.values()) + 1
     notes = {agent: incomparable_notes(orders[agent]) for agent in agents}
     lines = max(len(n) for n in notes.values())
+    widths = {agent: panel_width_in(orders[agent]) for agent in agents}
+    side_by_side = 0.5 + sum(widths.values()) <= MAX_WIDTH_IN
+    cols, blocks = (len(agents), 1) if side_by_side else (1, len(agents))
+    width = min(
+        MAX_WIDTH_IN, 0.5 + (sum(widths.values()) if side_by_side else max(widths.values()))
+    )
+    diagram_in, notes_in = 1.3 * rows, 0.05 + 1.25 * NOTE_PT / 72 * lines
     fig, axes = plt.subplots(
-        2, len(agents), squeeze=False, layout="constrained",
-        figsize=(min(MAX_WIDTH_IN, 0.5 + 5.3 * len(agents)), 1.4 + 1.3 * rows + 0.13 * lines),
-        gridspec_kw={"height_ratios": [1.3 * rows, 0.05 + 0.13 * lines]},
+        2 * blocks, cols, squeeze=False, layout="constrained",
+        figsize=(width, blocks * (1.4 + diagram_in + notes_in)),
+        gridspec_kw={"height_ratios": [diagram_in, notes_in] * blocks},
     )  # fmt: skip
     for n, agent in enumerate(agents):
         order = orders[agent]
-        draw_order(axes[0, n], order)
-        axes[0, n].set_title(
+        row, col = (0, n) if side_by_side else (2 * n, 0)
+        panel_in = width / cols - 0.3
+        draw_order(axes[row, col], order, panel_in, diagram_in)
+        axes[row, col].set_title(
             f"{agent}: A above B when pi_A in B >= pi_B - {order.margin:g}\n"
             f"({order.confidence:.0%} CI lower bound, {order.seeds} seeds; edge: d [CI])",
             fontsize=9,
         )
-        text = ["incomparable (dashed):", *notes[agent]] if notes[agent] else []
-        axes[1, n].text(0, 1, "\n".join(text), fontsize=6.5, va="top", family="monospace")
-        axes[1, n].set_axis_off()
+        drawn = "dashed" if len(order.incomparable) <= MAX_ARCS else "no path between their boxes"
+        text = [f"incomparable ({drawn}):", *notes[agent]] if notes[agent] else []
+        axes[row + 1, col].text(0, 1, "\n".join(text), fontsize=NOTE_PT, va="top",
+                                family="monospace")  # fmt: skip
+        axes[row + 1, col].set_axis_off()
     return fig
 
 

@@ -219,6 +219,41 @@ def test_the_figure_fits_the_report_page_and_labels_every_edge(tmp_path):
     assert width <= 1400  # the report's page (tests/test_report_figures.py)
 
 
+def wide_study() -> dict:
+    """Eight arenas with long names: seven teach all that `open` does, nothing else is ordered."""
+    names = ["obstacles", "wall_hole", "corridor", "open"]
+    names += [f"sample-{f}-{k}" for k, f in enumerate(["obstacles", "wall_hole", "obstacles_wall"])]
+    names += ["sample-corridor-2"]
+    return rates(
+        {a: {b: 1.0 if b in (a, "open") else 0.1 for b in names} for a in names}
+    )  # fmt: skip
+
+
+def test_a_wide_order_is_drawn_with_every_box_apart_and_fits_the_page(tmp_path):
+    from matplotlib.text import Annotation
+
+    from pipeline.io import save_figure
+    from pipeline.order_report import order_figure
+
+    order = partial_order(wide_study(), SETTINGS)
+    assert len(order.hasse) == 7 and len(order.incomparable) == 21
+    fig = order_figure({"qlearning": order, "dqn": order})
+    assert fig.axes[0].get_gridspec().ncols == 1  # too wide side by side: stacked
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes[::2]:  # the diagrams; the notes' panels are between them
+        boxes = [t.get_bbox_patch().get_window_extent(renderer) for t in ax.texts
+                 if t.get_text() in order.arenas]  # fmt: skip
+        assert len(boxes) == 8
+        for i, b in enumerate(boxes):
+            assert not any(b.overlaps(other) for other in boxes[i + 1 :]), ax.texts[i].get_text()
+        arcs = [t for t in ax.texts if isinstance(t, Annotation) and t.arrowprops.get("ls")]
+        assert arcs == []  # 21 incomparable pairs: listed under the panel, not drawn
+    save_figure(tmp_path / "order.png", fig)
+    width = int.from_bytes((tmp_path / "order.png").read_bytes()[16:20], "big")
+    assert width <= 1400
+
+
 def test_the_reports_table_reads_each_pair_in_plain_words():
     from pipeline.order_report import order_table
 
