@@ -28,7 +28,7 @@ LAYERS = [
         "pipeline.scoring",
         "pipeline.design",
     ),
-    ("pipeline.stages", "pipeline"),  # the package root registers the Gymnasium envs
+    ("pipeline.stages", "pipeline.order_study", "pipeline"),  # the root registers the envs
 ]
 
 
