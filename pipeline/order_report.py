@@ -29,7 +29,6 @@ BOX_PT, EDGE_PT, NOTE_PT = 9, 7, 6.5
 #: More incomparable pairs than this are listed under the panel, not drawn as arcs.
 MAX_ARCS = 6
 MIN_PANEL_IN = 5.3  # a panel's width, inches, when its boxes and notes need less
-LABEL_DROP_IN = 0.6  # an edge's label sits this far below its upper box (or half-way)
 
 
 def box_label(cls: Sequence[str]) -> str:
@@ -44,7 +43,7 @@ def box_width_in(label: str) -> float:
 
 def panel_width_in(order: Order) -> float:
     """Wide enough for the widest row of boxes side by side and for the longest note line."""
-    rows = levels(len(order.classes), order.hasse)
+    rows = drawing_rows(order)
     boxes = max(
         sum(box_width_in(box_label(order.classes[k])) for k, r in enumerate(rows) if r == row)
         for row in set(rows)
@@ -53,20 +52,36 @@ def panel_width_in(order: Order) -> float:
     return max(MIN_PANEL_IN, boxes + 0.3, notes + 0.3)
 
 
+def drawing_rows(order: Order) -> list[int]:
+    """Each class's row in the figure, 0 at the top: :func:`~pipeline.order.levels`.
+
+    A class that no class covers sits just above the highest class it covers instead, so
+    that its arrows stay short.
+    """
+    rows = levels(len(order.classes), order.hasse)
+    for k in range(len(order.classes)):
+        below = [rows[lower] for upper, lower in order.hasse if upper == k]
+        if below and not any(lower == k for _, lower in order.hasse):
+            rows[k] = min(below) - 1
+    return rows
+
+
 def positions(order: Order, width_in: float, height_in: float) -> dict[int, tuple[float, float]]:
     """Where each class sits in a panel of ``width_in`` x ``height_in`` (as 0..1 fractions).
 
-    Rows by :func:`~pipeline.order.levels`; in a row each box gets room for its label
-    (:func:`box_width_in`), the row centred. Classes of a row of three or more alternate a
-    little up and down, so that a line between two of them does not run through a third.
+    Rows by :func:`drawing_rows`; in a row each box gets room for its label
+    (:func:`box_width_in`) and an equal share of the room left. Classes of a row of three or
+    more alternate a little up and down, so that a line between two of them does not run
+    through a third.
     """
-    rows = levels(len(order.classes), order.hasse)
+    rows = drawing_rows(order)
     xy = {}
     for row in sorted(set(rows)):
         members = [k for k, r in enumerate(rows) if r == row]
         widths = np.array([box_width_in(box_label(order.classes[k])) for k in members])
         span = max(width_in, widths.sum())
-        centres = (span - widths.sum()) / 2 + np.cumsum(widths) - widths / 2
+        slots = widths + (span - widths.sum()) / len(members)
+        centres = np.cumsum(slots) - slots / 2
         for n, (k, x) in enumerate(zip(members, centres, strict=True)):
             wobble = 0.3 / height_in * (n % 2 - 0.5) if len(members) > 2 else 0.0
             xy[k] = (float(x / span), 1 - (row + 0.5) / (max(rows) + 1) + wobble)
@@ -88,7 +103,7 @@ def incomparable_notes(order: Order) -> list[str]:
 
 def draw_order(ax: plt.Axes, order: Order, width_in: float, height_in: float) -> None:
     """One Hasse diagram onto ``ax`` of ``width_in`` x ``height_in`` (see :func:`order_figure`)."""
-    xy = positions(order, width_in, height_in)
+    xy, rows = positions(order, width_in, height_in), drawing_rows(order)
     where = {a: k for k, cls in enumerate(order.classes) for a in cls}
     for a, b in order.incomparable if len(order.incomparable) <= MAX_ARCS else []:
         ax.annotate(
@@ -105,8 +120,9 @@ def draw_order(ax: plt.Axes, order: Order, width_in: float, height_in: float) ->
                         "shrinkA": 12, "shrinkB": 12},
         )  # fmt: skip
         label = edge_label(order.comparison(a, b), (a, b) in order.implied, "\n")
-        # the label sits in the gap under the upper box, not over a box of a row between
-        t = min(0.5, LABEL_DROP_IN / height_in / max(y0 - y1, 1e-9))
+        # nearer the upper box, where edges meeting in one box are still apart; on a longer
+        # edge in the first gap, not on a box of a row between
+        t = 0.4 / max(1, rows[lower] - rows[upper])
         ax.text(x0 + t * (x1 - x0), y0 + t * (y1 - y0), label, fontsize=EDGE_PT, ha="center",
                 va="center", bbox={"fc": "white", "ec": "none", "alpha": 0.85})  # fmt: skip
     for k, cls in enumerate(order.classes):
