@@ -14,7 +14,6 @@ Every stage job has the same life (docs/running.md, "Outputs"):
 import contextlib
 import copy
 import logging
-import os
 import shutil
 import signal
 import sys
@@ -155,25 +154,18 @@ def writing_to(cfg: DictConfig, directory: Path) -> DictConfig:
 UPSTREAM = {"train_dir": "train", "extract_dir": "extract", "reference_train_dir": "train"}
 
 
-def upstream_tags(cfg: DictConfig) -> dict[str, str]:
-    """``upstream.<key>``: the MLflow run that wrote each input directory of the stage.
+def upstream_inputs(cfg: DictConfig) -> list[tuple[str, str, str]]:
+    """``(key, stage, path)`` of each input directory of the stage, for ``upstream.<key>`` tags.
 
     E.g. ``upstream.train_dir`` of an extract run is the id of the train run whose
-    ``out_dir`` it reads (``upstream.retrain_dirs.<rule>`` for verify); inputs no finished
-    run wrote get no tag.
+    ``out_dir`` it reads (``upstream.retrain_dirs.<rule>`` for verify); the tracker looks the
+    runs up (:meth:`~pipeline.tracking.RunLogger.tag_upstream`), and inputs no finished run
+    wrote get no tag.
     """
-    from pipeline.tracking import stage_runs
-
     wanted = [(key, stage, OmegaConf.select(cfg, key)) for key, stage in UPSTREAM.items()]
     retrain = OmegaConf.select(cfg, "retrain_dirs") or {}
     wanted += [(f"retrain_dirs.{rule}", "retrain", path) for rule, path in retrain.items()]
-    wanted = [(key, stage, path) for key, stage, path in wanted if path]
-    runs = {stage: stage_runs(cfg.tracking, stage) for stage in {s for _, s, _ in wanted}}
-    return {
-        f"upstream.{key}": found[1]
-        for key, stage, path in wanted
-        if (found := runs[stage].get(os.path.abspath(str(path))))
-    }
+    return [(key, stage, str(path)) for key, stage, path in wanted if path]
 
 
 def tracked_stage(
@@ -189,7 +181,7 @@ def tracked_stage(
     :func:`~pipeline.tracking.tracked_run`), so a dead server stops the stage before any
     work; the run is tagged ``stage`` (and MLflow's source tags), named by :func:`run_name`
     and described by its headline (:mod:`pipeline.stages.headlines`); it names the runs
-    that wrote its inputs (:func:`upstream_tags`). A stage of one agent
+    that wrote its inputs (:func:`upstream_inputs`). A stage of one agent
     also logs that agent's model (:meth:`~pipeline.agents.base.Agent.log_model`).
     """
     from pipeline.stages.headlines import headline
@@ -208,7 +200,7 @@ def tracked_stage(
             staging(out) as tmp,
             tracked_run(cfg.tracking, cfg, tags=tags, run_name=run_name(cfg, stage)) as tracker,
         ):
-            tracker.set_tags(upstream_tags(cfg) if tracker.enabled else {})
+            tracker.tag_upstream(upstream_inputs(cfg))
             result = run(writing_to(cfg, tmp))
             swap_in(tmp, out, {"stage": stage})
             shutil.rmtree(checkpoint_dir(out), ignore_errors=True)

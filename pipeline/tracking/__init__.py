@@ -1,7 +1,9 @@
 """MLflow tracking of training jobs: one run per job, the runs of a sweep under one parent.
 
 The only package that imports MLflow, and only inside functions: ``import pipeline.tracking``
-is cheap and ``tracking=off`` never imports MLflow.
+is cheap and ``tracking=off`` never imports MLflow. A tracked job does not import it either:
+its run is logged by a tracker process that :func:`tracked_run` starts beside it
+(:mod:`~pipeline.tracking.tracker`), so MLflow's start-up (about 3 s) overlaps the job's work.
 
 ```python
 check_tracking(cfg.tracking)                          # fail fast, before any work
@@ -27,9 +29,11 @@ its own end time (the parent's status says nothing about the children's).
 probe), :mod:`~pipeline.tracking.params` (config -> MLflow params),
 :mod:`~pipeline.tracking.provenance` (git commit, Hydra job, the tags of every run),
 :mod:`~pipeline.tracking.logger` (:class:`RunLogger`), :mod:`~pipeline.tracking.sweeps`
-(the sweep parent), :mod:`~pipeline.tracking.store` (the SQLite init lock) and
-:mod:`~pipeline.tracking.run` (:func:`tracked_run`), :mod:`~pipeline.tracking.lookup` (the
-run that wrote an output directory, for the report's tables).
+(the sweep parent), :mod:`~pipeline.tracking.store` (the SQLite init lock),
+:mod:`~pipeline.tracking.run` (:func:`tracked_run`), :mod:`~pipeline.tracking.tracker` (the
+tracker process and its pipe), :mod:`~pipeline.tracking.session` (what the tracker does with
+MLflow: one run from start to end) and :mod:`~pipeline.tracking.lookup` (the run that wrote
+an output directory, for the report's tables and the ``upstream.*`` tags).
 """
 
 from pipeline.tracking.logger import RunLogger
@@ -42,7 +46,8 @@ from pipeline.tracking.params import (
     flatten_config,
 )
 from pipeline.tracking.provenance import REPO_DIR, git_commit, hydra_job
-from pipeline.tracking.run import CONFIG_ARTIFACT, tracked_run
+from pipeline.tracking.run import tracked_run
+from pipeline.tracking.session import CONFIG_ARTIFACT
 from pipeline.tracking.settings import (
     CHECK_TIMEOUT_S,
     HTTP_ENV_DEFAULTS,
@@ -50,6 +55,7 @@ from pipeline.tracking.settings import (
     Settings,
     check_tracking,
 )
+from pipeline.tracking.tracker import TrackingError
 
 __all__ = [
     "CHECK_TIMEOUT_S",
@@ -63,6 +69,7 @@ __all__ = [
     "TRUNCATED",
     "RunLogger",
     "Settings",
+    "TrackingError",
     "check_tracking",
     "flatten_config",
     "git_commit",

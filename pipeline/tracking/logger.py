@@ -7,13 +7,14 @@ import json
 import math
 import os
 import time
-from collections.abc import Iterable, Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import torch
+
+    from pipeline.tracking.tracker import Tracker
 
 
 def _finite(value: Any) -> float | None:
@@ -38,24 +39,32 @@ def _number(text: Any) -> Any:
 
 
 class RunLogger:
-    """Logs to one MLflow run; with no run (tracking off) every method does nothing.
+    """Logs to one MLflow run through its tracker process; with none (tracking off), nothing.
 
-    Attributes:
-        run_id: the MLflow run id, None when tracking is off.
-
+    Every call is queued to the :class:`~pipeline.tracking.tracker.Tracker` and made there,
+    in order, while the job goes on; :func:`~pipeline.tracking.tracked_run` waits for them
+    at its end. Files (:meth:`log_artifacts`) are read then too: leave them until it returns.
     """
 
-    def __init__(self, client: Any = None, run_id: str | None = None, uri: str = "") -> None:
-        self._client = client
-        self.run_id = run_id
-        self._uri = uri
+    def __init__(self, tracker: Tracker | None = None) -> None:
+        self._tracker = tracker
         self._last_step = 0
         self._last_ms = 0
 
     @property
     def enabled(self) -> bool:
-        """Whether anything is logged."""
-        return self.run_id is not None
+        """Whether anything is logged (does not wait for the tracker)."""
+        return self._tracker is not None
+
+    @property
+    def run_id(self) -> str | None:
+        """The MLflow run id, None when tracking is off; waits until the run exists.
+
+        Raises:
+            TrackingError: the tracker could not start the run.
+
+        """
+        return None if self._tracker is None else self._tracker.run_id
 
     def _now_ms(self) -> int:
         # strictly increasing, so values logged later win ties at the same step
@@ -63,15 +72,15 @@ class RunLogger:
         return self._last_ms
 
     def _log(self, points: Iterable[tuple[str, Any, int]]) -> None:
-        from mlflow.entities import Metric
-
         ms = self._now_ms()
         metrics = [
-            Metric(key, x, ms, step)
-            for key, value, step in points
-            if (x := _finite(value)) is not None
+            (key, x, ms, step) for key, value, step in points if (x := _finite(value)) is not None
         ]
-        self._client.log_batch(self.run_id, metrics=metrics)  # chunked by MLflow (1000 per call)
+        self._call("log_metrics", metrics)  # chunked by MLflow (1000 per request)
+
+    def _call(self, method: str, *args: Any) -> None:
+        if self._tracker is not None:
+            self._tracker.call(method, *args)
 
     def log_history(self, history: Iterable[Mapping[str, Any]]) -> None:
         """Log metrics over time: each row has ``step`` and metric values, in a few requests.
@@ -115,7 +124,7 @@ class RunLogger:
             return
         if not Path(out_dir).is_dir():
             raise FileNotFoundError(f"output directory {out_dir} not found: nothing to upload")
-        self._client.log_artifacts(self.run_id, str(out_dir))
+        self._call("log_artifacts", str(out_dir))
 
     def log_outputs(
         self, out_dir: Path | str, metrics_file: str | None = "metrics.json"
@@ -142,21 +151,29 @@ class RunLogger:
 
     def set_tags(self, tags: Mapping[str, str]) -> None:
         """Add tags to the run."""
-        if self.enabled:
-            from mlflow.entities import RunTag
+        if tags:
+            self._call("set_tags", dict(tags))
 
-            self._client.log_batch(self.run_id, tags=[RunTag(k, v) for k, v in tags.items()])
+    def tag_upstream(self, inputs: Iterable[tuple[str, str, str]]) -> None:
+        """Tag ``upstream.<key>``: the latest FINISHED run of ``stage`` that wrote ``path``.
+
+        ``inputs`` holds ``(key, stage, path)``; inputs no finished run wrote get no tag.
+        Looked up by the tracker, so the job never opens the store.
+        """
+        found = [(key, stage, os.path.abspath(str(path))) for key, stage, path in inputs]
+        if found:
+            self._call("tag_upstream", found)
 
     def describe(self, text: str) -> None:
         """The run's description (``mlflow.note.content``), shown in the MLflow runs table."""
-        if self.enabled:
-            self._client.set_tag(self.run_id, "mlflow.note.content", text)
+        self.set_tags({"mlflow.note.content": text})
 
     def log_pytorch_model(self, net: torch.nn.Module, name: str, input_example: Any) -> None:
         """Log ``net`` as the MLflow model ``name`` of this run (``mlflow.pytorch.log_model``).
 
         Pickled (``torch.export`` rejects example batches), with ``torch==<this version>`` as
-        its only requirement (MLflow's own inference of them is slow).
+        its only requirement (MLflow's own inference of them is slow). ``net`` is pickled to
+        the tracker now: later changes to it are not logged.
 
         Args:
             net: the network.
@@ -165,38 +182,4 @@ class RunLogger:
                 infers the model's signature from it and ``net``'s output.
 
         """
-        if not self.enabled:
-            return
-        import mlflow
-        import mlflow.pytorch
-
-        with _mlflow_uri(mlflow, self._uri), mlflow.start_run(run_id=self.run_id):
-            mlflow.pytorch.log_model(
-                net,
-                name=name,
-                input_example=input_example,
-                pip_requirements=[f"torch=={_torch_version()}"],  # no slow inference
-                serialization_format="pickle",  # torch.export rejects the example batch
-            )
-
-
-@contextmanager
-def _mlflow_uri(mlflow: Any, uri: str) -> Iterator[None]:
-    """MLflow's fluent API on ``uri`` for a block, then as it was.
-
-    ``mlflow.set_tracking_uri`` also sets ``MLFLOW_TRACKING_URI`` in this process's
-    environment, which ``conf/tracking/local.yaml`` reads: left set, it would send the next
-    job of a sweep in this process to this job's store.
-    """
-    before = os.environ.get("MLFLOW_TRACKING_URI")
-    mlflow.set_tracking_uri(uri)
-    try:
-        yield
-    finally:
-        mlflow.set_tracking_uri(before)  # None unsets the variable again
-
-
-def _torch_version() -> str:
-    import torch
-
-    return torch.__version__.split("+")[0]
+        self._call("log_pytorch_model", net, name, input_example)
