@@ -20,6 +20,7 @@ from pipeline.tracking import (
     CONFIG_ARTIFACT,
     MAX_PARAM_VAL_LENGTH,
     TRUNCATED,
+    TrackingError,
     check_tracking,
     flatten_config,
     tracked_run,
@@ -189,6 +190,103 @@ def test_failing_job_ends_failed_and_reraises(tracking):
     assert run.info.status == "FAILED"
     assert run.data.tags["error"] == "RuntimeError: boom"
     assert run.data.metrics == {"train/return": 1.0}
+
+
+TRACKED_JOB = """
+import sys
+from pipeline.tracking import tracked_run
+tracking = {"enabled": True, "uri": sys.argv[1], "experiment": "job", "sweep_id": None}
+with tracked_run(tracking, {"seed": 0}) as tracker:
+    tracker.log_metrics({"eval/success_rate": 0.5}, step=3)
+    assert "mlflow" not in sys.modules, "the job imported mlflow"
+    if sys.argv[2] == "hang":
+        print(tracker.run_id, flush=True)
+        sys.stdin.read()  # until killed
+assert "mlflow" not in sys.modules, "the job imported mlflow"
+print(tracker.run_id)
+"""
+
+
+def test_the_job_never_imports_mlflow_its_tracker_process_logs_the_run(tmp_path):
+    uri = f"sqlite:///{tmp_path / 'm.db'}"
+    done = subprocess.run(
+        [sys.executable, "-c", TRACKED_JOB, uri, "end"],
+        cwd=tmp_path,
+        env=subprocess_env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    run = client(uri).get_run(done.stdout.strip())
+    assert run.info.status == "FINISHED" and run.data.metrics == {"eval/success_rate": 0.5}
+
+
+def test_a_job_killed_by_sigkill_has_its_run_ended_killed_by_its_tracker(tmp_path):
+    uri = f"sqlite:///{tmp_path / 'm.db'}"
+    job = subprocess.Popen(
+        [sys.executable, "-c", TRACKED_JOB, uri, "hang"],
+        cwd=tmp_path,
+        env=subprocess_env(),
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    run_id = job.stdout.readline().strip()  # the run exists
+    job.kill()
+    job.wait(timeout=30)
+    c = client(uri)
+    deadline = time.monotonic() + 60
+    while c.get_run(run_id).info.status == "RUNNING" and time.monotonic() < deadline:
+        time.sleep(0.2)
+    run = c.get_run(run_id)
+    assert run.info.status == "KILLED"
+    assert "ended by its tracker" in run.data.tags["error"]
+    assert run.data.metrics == {"eval/success_rate": 0.5}  # what was sent before still counts
+
+
+def test_a_call_mlflow_refuses_fails_the_job_with_one_line_and_the_run(tracking):
+    with (
+        pytest.raises(TrackingError, match=r"^tracking: MLflow run at .* is incomplete: ") as e,
+        tracked_run(tracking, {"seed": 0}) as tracker,
+    ):
+        tracker.log_metrics({"bad*key": 1.0})  # MLflow refuses the name
+        tracker.set_tags({"after": "the failure"})  # not made
+    assert "\n" not in str(e.value) and "bad*key" in str(e.value)
+    run = client(tracking["uri"]).get_run(tracker.run_id)
+    assert run.info.status == "FAILED"
+    assert run.data.tags["error"].startswith("tracking: MlflowException")
+    assert "after" not in run.data.tags
+
+
+def test_a_tracking_failure_does_not_hide_the_jobs_own_exception(tracking):
+    with pytest.raises(RuntimeError, match="boom"), tracked_run(tracking, {"seed": 0}) as tracker:
+        tracker.log_metrics({"bad*key": 1.0})
+        raise RuntimeError("boom")
+    run = client(tracking["uri"]).get_run(tracker.run_id)
+    assert run.info.status == "FAILED" and run.data.tags["error"] == "RuntimeError: boom"
+
+
+def test_a_tracker_that_dies_fails_the_job_with_one_line(tracking):
+    with (
+        pytest.raises(TrackingError, match="tracker process ended unexpectedly") as e,
+        tracked_run(tracking, {"seed": 0}) as tracker,
+    ):
+        tracker.run_id  # noqa: B018  (the run exists)
+        tracker._tracker._proc.kill()
+    assert "\n" not in str(e.value)
+
+
+def test_a_deleted_experiment_fails_the_job_naming_the_fix(tracking):
+    with tracked_run(tracking, {"seed": 0}) as tracker:
+        pass
+    c = client(tracking["uri"])
+    c.delete_experiment(c.get_run(tracker.run_id).info.experiment_id)
+    with (
+        pytest.raises(TrackingError, match="is deleted: restore it"),
+        tracked_run(tracking, {"seed": 0}),
+    ):
+        pass
 
 
 def test_runs_a_killed_process_left_running_are_ended_by_the_next_run_into_its_out_dir(
