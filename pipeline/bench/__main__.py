@@ -4,6 +4,7 @@
 ``python -m pipeline.bench scale [--arena A] [--workers 1,2] [--copies K] [--seconds S]``
 ``python -m pipeline.bench dqn [--arena A] [--workers 0,1,2] [--seconds S]``
 ``python -m pipeline.bench study [--dir D] [--interval S] [-- DVC REPRO ARGS]``
+``python -m pipeline.bench startup --baseline DIR [--repeats N]``
 """
 
 import argparse
@@ -54,7 +55,19 @@ def main(argv: list[str] | None = None) -> None:
     p_study.add_argument("--dir", default=".", help="a checkout of the project")
     p_study.add_argument("--interval", type=float, default=1.0, help="CPU sampling period, s")
     p_study.add_argument("dvc_args", nargs="*", help="passed to `dvc repro` (after --)")
+    p_startup = sub.add_parser(
+        "startup", help="a tiny tracked train, this checkout against another (e.g. main)"
+    )
+    p_startup.add_argument("--baseline", required=True, help="the other checkout's directory")
+    p_startup.add_argument("--repeats", type=int, default=5, help="runs of each, alternated")
     args = parser.parse_args(argv)
+    if args.bench == "startup":
+        if args.repeats < 1:
+            parser.error(f"--repeats must be >= 1, got {args.repeats}")
+        from pipeline.bench import startup
+
+        startup.main(args.baseline, args.repeats)
+        return
     if args.bench == "study":
         from pipeline.bench import study
 
