@@ -2,8 +2,9 @@
 
 Real stage processes, a real MLflow SQLite store. After every kill, ``out_dir`` is the
 complete previous result or the complete new one, no temporary file is in it or in MLflow's
-artefacts, and a SIGTERM leaves no MLflow run RUNNING. A SIGKILL cannot end its MLflow run;
-the next run into the same ``out_dir`` does. A killed DQN resumes and finishes its budget.
+artefacts, and no MLflow run is left RUNNING: a SIGTERM ends it KILLED, and so does the
+tracker process of a job killed by SIGKILL (it logs the run, and sees the job's pipe close).
+A killed DQN resumes and finishes its budget.
 """
 
 import json
@@ -175,7 +176,7 @@ def test_tabular_runs_killed_at_random_moments(tmp_path, template_db):
     check_no_temporary_files(runs)
     assert [p.name for p in runs.out.parent.iterdir()] == ["run"], trials  # stale ones removed
     left = [r.data.tags["pid"] for r in runs.mlflow_runs() if r.info.status == "RUNNING"]
-    assert not left, trials  # SIGKILLed runs were ended by the next run into out_dir
+    assert not left, trials  # SIGKILLed jobs' runs were ended by their trackers
 
 
 def test_a_killed_dqn_resumes_and_finishes_its_budget(tmp_path, template_db):
@@ -197,13 +198,11 @@ def test_a_killed_dqn_resumes_and_finishes_its_budget(tmp_path, template_db):
         if not saved.is_file():  # it finished (and swapped in) before the signal
             continue
         assert code == (-signal.SIGKILL if sig == signal.SIGKILL else 128 + signal.SIGTERM)
-        if sig == signal.SIGTERM:
-            assert runs.status_of(proc.pid) == "KILLED"
-        else:
-            assert runs.status_of(proc.pid) == "RUNNING"  # nothing could end it ...
+        # SIGKILL too: the job's tracker process ended the run (its stderr is the job's, so
+        # communicate() returned once the tracker had ended)
+        assert runs.status_of(proc.pid) == "KILLED"
         runs.complete(f"seed={seed}", "resume=true")
         check_complete(runs.out, "q_net.pt", seed, 4096)  # the whole budget
-        assert runs.status_of(proc.pid) == "KILLED"  # ... but the resumed run did
         check_no_temporary_files(runs)
         assert [p.name for p in runs.out.parent.iterdir()] == ["run"]
         before = files(runs.out)

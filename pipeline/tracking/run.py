@@ -66,7 +66,6 @@ def tracked_run(
     uri = store_uri(s)
     if not uri.startswith("sqlite:"):
         _limit_http_retries()  # before the tracker starts: it inherits the environment
-    tracker = Tracker()
     plain = _plain(config)
     all_tags = _base_tags(plain, tags or {})
     sweep_id = s.sweep_id or all_tags.get("sweep_id")
@@ -75,8 +74,9 @@ def tracked_run(
     if run_name is None and {"arena", "agent", "seed"} <= all_tags.keys():
         run_name = f"{all_tags['arena']}-{all_tags['agent']}-seed{all_tags['seed']}"
     settings = {"enabled": True, "uri": s.uri, "experiment": s.experiment, "sweep_id": sweep_id}
-    start = {"uri": uri, "tracking": settings, "config": plain, "tags": all_tags}
-    tracker.call("start", {**start, "run_name": run_name})
+    tracker = Tracker(
+        {"uri": uri, "tracking": settings, "config": plain, "tags": all_tags, "run_name": run_name}
+    )
     try:
         yield RunLogger(tracker)
     except BaseException as e:

@@ -28,6 +28,8 @@ from typing import IO, Any
 
 #: The ``error`` tag of a run whose job went away without ending it (SIGKILL, a crash).
 ORPHANED = "its process ended without ending the run (killed by SIGKILL?); ended by its tracker"
+#: Seconds a job interrupted while its run ends (a second signal) still gives the tracker.
+END_WAIT_S = 10.0
 _LENGTH = struct.Struct("<Q")
 _ROOT = str(Path(__file__).resolve().parents[2])  # the child imports this very code
 
@@ -58,7 +60,8 @@ def _one_line(e: BaseException) -> str:
 class Tracker:
     """The parent's end: sends calls without waiting; waits only for the run id and the end."""
 
-    def __init__(self) -> None:
+    def __init__(self, start: dict[str, Any]) -> None:
+        """Start the child and send it ``start``: the arguments of its ``Session``."""
         path = os.environ.get("PYTHONPATH")
         env = {**os.environ, "PYTHONPATH": _ROOT if not path else f"{_ROOT}{os.pathsep}{path}"}
         self._proc = subprocess.Popen(
@@ -70,6 +73,7 @@ class Tracker:
         )
         self._run_id: str | None = None
         self._problem: str | None = None
+        self.call("start", start)
 
     def call(self, method: str, *args: Any) -> None:
         """Queue ``Session.method(*args)``; a dead child is reported by :meth:`end`."""
@@ -108,12 +112,17 @@ class Tracker:
 
     def end(self, status: str, error: str | None) -> tuple[str | None, str | None]:
         """End the run; wait for every queued call. Returns ``(problem, warning)``."""
-        with contextlib.suppress(TrackingError):
-            self.run_id  # noqa: B018  (reads the start's answer)
         self.call("end", status, error)
         with contextlib.suppress(OSError):
             self._proc.stdin.close()
-        reply = self._reply()
+        try:
+            with contextlib.suppress(TrackingError):
+                self.run_id  # noqa: B018  (reads the start's answer)
+            reply = self._reply()
+        except BaseException:  # e.g. SIGTERM meanwhile: let the run end first, briefly
+            with contextlib.suppress(BaseException):
+                self._proc.wait(timeout=END_WAIT_S)
+            raise
         self._proc.wait()
         self._proc.stdout.close()
         return (reply[1], reply[2]) if reply[0] == "ended" else (reply[1], None)
