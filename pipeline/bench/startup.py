@@ -13,6 +13,7 @@ alternated runs of one call, not figures from different calls.
 """
 
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -26,16 +27,30 @@ HERE = Path(__file__).resolve().parents[2]
 
 
 def tiny_train(checkout: Path, work: Path, tracking: list[str]) -> float:
-    """Wall seconds of one tiny train with ``checkout``'s code (raises if it fails)."""
+    """Wall seconds of one tiny train with ``checkout``'s code (raises if it fails).
+
+    Also prints the CPU seconds of its processes (the tracker's included): with no idle
+    core, overlapping MLflow's start-up with the stage gains nothing.
+    """
     cmd = [sys.executable, "-m", "pipeline.stages.train", *TINY, *tracking]
     cmd.append(f"out_dir={work / 'out' / checkout.name}")
     env = {**os.environ, "PYTHONPATH": str(checkout)}
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), _children_cpu()
     done = subprocess.run(cmd, cwd=checkout, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    print(
+        f"    {checkout.name}: {' '.join(tracking[:1])} wall {wall:6.2f} s, cpu "
+        f"{_children_cpu() - cpu0:5.2f} s, load {os.getloadavg()[0]:.1f}",
+        flush=True,
+    )
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} in {checkout} failed:\n{done.stderr[-2000:]}")
     return wall
+
+
+def _children_cpu() -> float:
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
 
 
 def main(baseline: str, repeats: int) -> None:
@@ -49,10 +64,9 @@ def main(baseline: str, repeats: int) -> None:
         times: dict[str, list[float]] = {"this": [], "baseline": [], "this, tracking=off": []}
         for checkout in (HERE, base):  # the store and the experiment exist from here on
             tiny_train(checkout, work, local)
-        for i in range(repeats):
+        for _ in range(repeats):
             for name, checkout in (("this", HERE), ("baseline", base)):
                 times[name].append(tiny_train(checkout, work, local))
-                print(f"{i + 1}/{repeats} {name:<9} tracking=local {times[name][-1]:6.2f} s")
         for _ in range(repeats):
             times["this, tracking=off"].append(tiny_train(HERE, work, ["tracking=off"]))
     print(f"\ntiny train ({' '.join(TINY)}), median of {repeats}:")
