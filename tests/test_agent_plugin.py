@@ -77,6 +77,7 @@ class RandomAgent:
     name = "random"
     schema = RandomConfig
     rf_arrays = ()
+    model_modules = ()
 
     def config(self, agent):
         return structured(RandomConfig, agent)

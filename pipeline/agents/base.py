@@ -99,6 +99,9 @@ class Agent(Protocol):
     schema: type
     #: The arrays of ``skill_rf.npz`` (besides ``starts``) that :meth:`thaw` reads.
     rf_arrays: tuple[str, ...]
+    #: Modules the tracker process needs for :meth:`log_model`; it imports them while the
+    #: stage runs, not at its end (:meth:`~pipeline.tracking.RunLogger.preload`).
+    model_modules: tuple[str, ...]
 
     def config(self, agent: Mapping[str, Any]) -> Any:
         """The validated config of ``cfg.agent`` (fails fast with a ``ValueError``)."""

@@ -184,6 +184,7 @@ def tracked_stage(
     that wrote its inputs (:func:`upstream_inputs`). A stage of one agent
     also logs that agent's model (:meth:`~pipeline.agents.base.Agent.log_model`).
     """
+    from pipeline.agents import registry
     from pipeline.stages.headlines import headline
     from pipeline.tracking import tracked_run
 
@@ -201,6 +202,10 @@ def tracked_stage(
             tracked_run(cfg.tracking, cfg, tags=tags, run_name=run_name(cfg, stage)) as tracker,
         ):
             tracker.tag_upstream(upstream_inputs(cfg))
+            agent = OmegaConf.select(cfg, "agent.name")  # stages of one agent
+            plugin = None if agent is None else registry.get(str(agent))
+            if plugin is not None:
+                tracker.preload(plugin.model_modules)
             result = run(writing_to(cfg, tmp))
             swap_in(tmp, out, {"stage": stage})
             shutil.rmtree(checkpoint_dir(out), ignore_errors=True)
@@ -209,11 +214,8 @@ def tracked_stage(
             line = headline(stage, final)
             if line:
                 tracker.describe(line)
-            agent = OmegaConf.select(cfg, "agent.name")  # stages of one agent
-            if agent is not None:
-                from pipeline.agents import registry
-
-                registry.get(str(agent)).log_model(tracker, out)
+            if plugin is not None:
+                plugin.log_model(tracker, out)
         return result
 
     return tracked

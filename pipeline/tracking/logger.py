@@ -164,6 +164,15 @@ class RunLogger:
         if found:
             self._call("tag_upstream", found)
 
+    def preload(self, modules: Iterable[str]) -> None:
+        """Have the tracker import ``modules`` now, for a call at the end that needs them.
+
+        E.g. ``mlflow.pytorch`` and the network's module before :meth:`log_pytorch_model`:
+        imported meanwhile, on the other core, instead of while the job waits at its end.
+        """
+        if modules:
+            self._call("preload", list(modules))
+
     def describe(self, text: str) -> None:
         """The run's description (``mlflow.note.content``), shown in the MLflow runs table."""
         self.set_tags({"mlflow.note.content": text})

@@ -7,6 +7,7 @@ calls; a stage's own process never does.
 from __future__ import annotations
 
 import contextlib
+import importlib
 import logging
 from collections.abc import Iterable, Mapping
 from typing import Any
@@ -126,6 +127,11 @@ class Session:
         }
         if found:
             self.set_tags(found)
+
+    def preload(self, modules: Iterable[str]) -> None:
+        """Import ``modules`` (for a later call)."""
+        for name in modules:
+            importlib.import_module(name)
 
     def log_artifacts(self, out_dir: str) -> None:
         """Upload every file under ``out_dir``."""

@@ -61,6 +61,8 @@ class DQNAgent:
     name = "dqn"
     schema = DQNConfig
     rf_arrays: tuple[str, ...] = ()
+    #: The network's class and MLflow's PyTorch flavour (about 3 s to import, measured).
+    model_modules = ("torchrl.modules", "mlflow.pytorch")
 
     def config(self, agent: Mapping[str, Any]) -> DQNConfig:
         """``cfg.agent`` validated."""

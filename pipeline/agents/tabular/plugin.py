@@ -34,6 +34,7 @@ class TabularAgent:
     name = "qlearning"
     schema = QLearningConfig
     rf_arrays = ("skill", "q_exit", "v")
+    model_modules: tuple[str, ...] = ()
 
     def config(self, agent: Mapping[str, Any]) -> QLearningConfig:
         """``cfg.agent`` validated."""
