@@ -61,8 +61,8 @@ class DQNAgent:
     name = "dqn"
     schema = DQNConfig
     rf_arrays: tuple[str, ...] = ()
-    #: The network's class and MLflow's PyTorch flavour (about 3 s to import, measured).
-    model_modules = ("torchrl.modules", "mlflow.pytorch")
+    #: MLflow's PyTorch flavour (it imports torch: 1.5-3 s); the network is plain torch.
+    model_modules = ("mlflow.pytorch",)
 
     def config(self, agent: Mapping[str, Any]) -> DQNConfig:
         """``cfg.agent`` validated."""
@@ -147,7 +147,9 @@ class DQNAgent:
         """``q_net.pt`` as an MLflow PyTorch model (normalised observations -> Q-values).
 
         Its input example is the observation "light 2 m straight ahead, nothing in sensor
-        range" after the run's observation transform.
+        range" after the run's observation transform. The network is logged as a plain
+        ``torch.nn.Sequential`` of its layers (the same outputs): loading it, and the tracker
+        process that logs it, need no TorchRL (whose import takes 1.2-2.8 s, measured).
         """
         if not tracker.enabled or not (out_dir / Q_NET).is_file():
             return
@@ -155,7 +157,7 @@ class DQNAgent:
         transform = ObsTransform.from_dict(meta["obs_transform"])
         raw = np.array([[2.0, 0.0] + [transform.sensor_range] * transform.n_sensors])
         name = f"{MODEL_NAME}-{out_dir.name}"  # the run's own name in MLflow's model list
-        tracker.log_pytorch_model(net, name, transform(raw))
+        tracker.log_pytorch_model(torch.nn.Sequential(*net), name, transform(raw))
 
 
 AGENT = DQNAgent()
