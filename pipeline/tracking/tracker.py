@@ -129,7 +129,7 @@ class Tracker:
 
 
 def main() -> None:
-    """The child: start the run, make the calls in order, end it, answer."""
+    """The child: start the run, make the calls in order, end it, answer, exit."""
     replies = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # anything MLflow prints goes to stderr, not into the replies
     requests = sys.stdin.buffer
@@ -176,3 +176,5 @@ def main() -> None:
         except Exception as e:
             warning = _one_line(e)
     answer("ended", problem, warning)
+    sys.stderr.flush()
+    os._exit(0)  # nothing left to flush; tearing down MLflow (and torch) took 2.5 s, measured
