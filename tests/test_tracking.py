@@ -207,39 +207,35 @@ print(tracker.run_id)
 """
 
 
-def test_the_job_never_imports_mlflow_its_tracker_process_logs_the_run(tmp_path):
-    uri = f"sqlite:///{tmp_path / 'm.db'}"
-    done = subprocess.run(
-        [sys.executable, "-c", TRACKED_JOB, uri, "end"],
-        cwd=tmp_path,
-        env=subprocess_env(),
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
-    run = client(uri).get_run(done.stdout.strip())
-    assert run.info.status == "FINISHED" and run.data.metrics == {"eval/success_rate": 0.5}
-
-
-def test_a_job_killed_by_sigkill_has_its_run_ended_killed_by_its_tracker(tmp_path):
+def tracked_job(tmp_path, mode):
+    """A job process running :data:`TRACKED_JOB` (``mode``: "end" or "hang"); its store."""
     uri = f"sqlite:///{tmp_path / 'm.db'}"
     job = subprocess.Popen(
-        [sys.executable, "-c", TRACKED_JOB, uri, "hang"],
+        [sys.executable, "-c", TRACKED_JOB, uri, mode],
         cwd=tmp_path,
         env=subprocess_env(),
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
     )
+    return job, uri
+
+
+def test_the_job_never_imports_mlflow_its_tracker_process_logs_the_run(tmp_path):
+    job, uri = tracked_job(tmp_path, "end")
+    out, err = job.communicate(timeout=120)
+    assert job.returncode == 0, err[-3000:]
+    run = client(uri).get_run(out.strip())
+    assert run.info.status == "FINISHED" and run.data.metrics == {"eval/success_rate": 0.5}
+
+
+def test_a_job_killed_by_sigkill_has_its_run_ended_killed_by_its_tracker(tmp_path):
+    job, uri = tracked_job(tmp_path, "hang")
     run_id = job.stdout.readline().strip()  # the run exists
     job.kill()
-    job.wait(timeout=30)
-    c = client(uri)
-    deadline = time.monotonic() + 60
-    while c.get_run(run_id).info.status == "RUNNING" and time.monotonic() < deadline:
-        time.sleep(0.2)
-    run = c.get_run(run_id)
+    job.communicate(timeout=120)  # the tracker shares the job's stderr: it has exited too
+    run = client(uri).get_run(run_id)
     assert run.info.status == "KILLED"
     assert "ended by its tracker" in run.data.tags["error"]
     assert run.data.metrics == {"eval/success_rate": 0.5}  # what was sent before still counts
