@@ -39,12 +39,30 @@ log = logging.getLogger(__name__)
 def cli(main: Callable[[], Any]) -> None:
     """Run a stage's Hydra ``main``; a malformed YAML file in its config tree is one line.
 
-    (Hydra would print the parser's traceback.) The files are parsed first, ~10 ms.
+    (Hydra would print the parser's traceback.) The files are parsed first, ~10 ms. Then the
+    MLflow tracker process starts (:func:`may_track`), before Hydra composes the config.
     """
     problem = malformed_yaml(config_dirs(sys.argv[1:]))
     if problem:
         sys.exit(f"error: {problem}")
+    if may_track(sys.argv[1:]):
+        from pipeline.tracking.tracker import prestart
+
+        prestart()
     main()
+
+
+def may_track(args: list[str]) -> bool:
+    """Whether a stage's command line may log to MLflow, so its tracker should start at once.
+
+    Not with ``tracking=off`` or ``tracking.enabled=false``, and not in a multirun (its jobs
+    may run elsewhere, e.g. in Ray tasks). Otherwise tracking is on by default; a config
+    that turns it off leaves the spare tracker unused, and it ends with the stage
+    (:func:`~pipeline.tracking.tracker.prestart`).
+    """
+    words = {a.strip().lower().replace(" ", "") for a in args}
+    off = {"tracking=off", "tracking.enabled=false", "-m", "--multirun"}
+    return not words & off
 
 
 class JobFailed(CompactHydraException):

@@ -124,7 +124,7 @@ class RunLogger:
             return
         if not Path(out_dir).is_dir():
             raise FileNotFoundError(f"output directory {out_dir} not found: nothing to upload")
-        self._call("log_artifacts", str(out_dir))
+        self._call("log_artifacts", os.path.abspath(out_dir))  # the tracker's cwd may differ
 
     def log_outputs(
         self, out_dir: Path | str, metrics_file: str | None = "metrics.json"

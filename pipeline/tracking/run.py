@@ -73,7 +73,7 @@ def tracked_run(
         all_tags["sweep_id"] = sweep_id
     if run_name is None and {"arena", "agent", "seed"} <= all_tags.keys():
         run_name = f"{all_tags['arena']}-{all_tags['agent']}-seed{all_tags['seed']}"
-    settings = {"enabled": True, "uri": s.uri, "experiment": s.experiment, "sweep_id": sweep_id}
+    settings = {"enabled": True, "uri": uri, "experiment": s.experiment, "sweep_id": sweep_id}
     tracker = Tracker(
         {"uri": uri, "tracking": settings, "config": plain, "tags": all_tags, "run_name": run_name}
     )

@@ -57,20 +57,44 @@ def _one_line(e: BaseException) -> str:
     return " ".join(f"{type(e).__name__}: {e}".split())
 
 
+def _spawn() -> subprocess.Popen:
+    path = os.environ.get("PYTHONPATH")
+    env = {**os.environ, "PYTHONPATH": _ROOT if not path else f"{_ROOT}{os.pathsep}{path}"}
+    return subprocess.Popen(
+        [sys.executable, "-m", "pipeline.tracking"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        env=env,
+        process_group=0,  # Ctrl-C reaches the job, which ends the run KILLED
+    )
+
+
+_spare: subprocess.Popen | None = None
+
+
+def prestart() -> None:
+    """Start a tracker process now, for this process's next :class:`Tracker` to take.
+
+    A stage calls it first thing, so that MLflow is imported while the stage composes its
+    config and imports its own modules, before it knows where to log. A process that ends
+    without taking it ends it at once: the tracker sees its stdin close before any start.
+    """
+    global _spare
+    if _spare is None:
+        _spare = _spawn()
+
+
 class Tracker:
     """The parent's end: sends calls without waiting; waits only for the run id and the end."""
 
     def __init__(self, start: dict[str, Any]) -> None:
-        """Start the child and send it ``start``: the arguments of its ``Session``."""
-        path = os.environ.get("PYTHONPATH")
-        env = {**os.environ, "PYTHONPATH": _ROOT if not path else f"{_ROOT}{os.pathsep}{path}"}
-        self._proc = subprocess.Popen(
-            [sys.executable, "-m", "pipeline.tracking"],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            env=env,
-            process_group=0,  # Ctrl-C reaches the job, which ends the run KILLED
-        )
+        """Start the child (or take the :func:`prestart` one) and send it ``start``.
+
+        ``start``: the arguments of its ``Session``.
+        """
+        global _spare
+        spare, _spare = _spare, None
+        self._proc = spare if spare is not None and spare.poll() is None else _spawn()
         self._run_id: str | None = None
         self._problem: str | None = None
         self.call("start", start)
@@ -128,14 +152,29 @@ class Tracker:
         return (reply[1], reply[2]) if reply[0] == "ended" else (reply[1], None)
 
 
+def _import_mlflow() -> None:
+    """MLflow's client and the SQLite store's module: most of the tracker's start-up."""
+    with contextlib.suppress(Exception):  # the Session's own imports then say what is wrong
+        import mlflow.entities  # noqa: F401
+        import mlflow.store.tracking.sqlalchemy_store  # noqa: F401
+        import mlflow.tracking  # noqa: F401
+
+
 def main() -> None:
     """The child: start the run, make the calls in order, end it, answer, exit."""
     replies = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # anything MLflow prints goes to stderr, not into the replies
     requests = sys.stdin.buffer
     import logging
+    import threading
 
     logging.basicConfig(level=logging.WARNING, format="[%(asctime)s][%(name)s] %(message)s")
+    imports = threading.Thread(target=_import_mlflow, daemon=True)
+    imports.start()  # meanwhile, wait for the start: none (a spare not taken) exits at once
+    first = _read(requests)
+    if first is None:
+        os._exit(0)
+    imports.join()
     from pipeline.tracking.session import Session
 
     def answer(*message: Any) -> None:
@@ -144,7 +183,7 @@ def main() -> None:
 
     session = problem = warning = None
     try:
-        _, (start,) = _read(requests)  # type: ignore[misc]
+        _, (start,) = first
         session = Session(**start)
         answer("run", session.run_id)
     except Exception as e:
