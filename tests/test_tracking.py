@@ -241,6 +241,45 @@ def test_a_job_killed_by_sigkill_has_its_run_ended_killed_by_its_tracker(tmp_pat
     assert run.data.metrics == {"eval/success_rate": 0.5}  # what was sent before still counts
 
 
+@pytest.mark.parametrize(
+    ("args", "prestarts"),
+    [
+        (["arena=corridor", "seed=1"], True),
+        (["tracking=local"], True),
+        (["tracking=off"], False),
+        (["tracking.enabled=false"], False),
+        (["tracking.enabled=False", "seed=1"], False),
+        (["-m", "seed=0,1"], False),  # a multirun's jobs may run in Ray tasks
+        (["--multirun", "seed=0,1"], False),
+    ],
+)
+def test_a_stage_starts_its_tracker_first_thing_unless_it_cannot_track(args, prestarts):
+    from pipeline.stages import may_track
+
+    assert may_track(args) is prestarts
+
+
+def test_a_stage_that_stops_before_its_run_leaves_its_spare_tracker_unused(tmp_path):
+    db = tmp_path / "m.db"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pipeline.stages.train",
+            "arena=no_such_arena",
+            f"tracking.uri=sqlite:///{db}",
+            f"out_dir={tmp_path / 'out'}",
+        ],
+        cwd=tmp_path,
+        env=subprocess_env(),
+        capture_output=True,
+        text=True,
+        timeout=120,  # the spare tracker shares the stage's stderr: it has ended too
+    )
+    assert done.returncode == 1 and "Could not find 'arena/no_such_arena'" in done.stderr
+    assert not db.exists()  # it opened no store
+
+
 def test_a_call_mlflow_refuses_fails_the_job_with_one_line_and_the_run(tracking):
     with (
         pytest.raises(TrackingError, match=r"^tracking: MLflow run at .* is incomplete: ") as e,
