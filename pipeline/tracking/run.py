@@ -26,8 +26,9 @@ def tracked_run(
 ) -> Iterator[RunLogger]:
     """One MLflow run around a training job; yields its :class:`RunLogger`.
 
-    Checks the store (:func:`check_tracking`), then starts the tracker process
-    (:mod:`~pipeline.tracking.tracker`) and yields at once: MLflow starts up in that process
+    Checks the store (:func:`check_tracking`), then starts the tracker process (or takes
+    the one a stage's command line started: :func:`~pipeline.tracking.tracker.prestart`)
+    and yields at once: MLflow starts up in that process
     while the block runs. There, first, the runs into the same ``out_dir`` that a killed
     process left RUNNING are ended KILLED (:func:`~pipeline.tracking.session.end_stale_runs`);
     then the run is created with params (:func:`flatten_config` of ``config``), tags
