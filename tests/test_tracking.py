@@ -312,16 +312,19 @@ def test_a_tracker_that_dies_fails_the_job_with_one_line(tracking):
     assert "\n" not in str(e.value)
 
 
-def test_a_deleted_experiment_fails_the_job_naming_the_fix(tracking):
+def test_a_deleted_experiment_is_refused_before_the_job_runs_naming_the_fix(tracking):
     with tracked_run(tracking, {"seed": 0}) as tracker:
         pass
     c = client(tracking["uri"])
-    c.delete_experiment(c.get_run(tracker.run_id).info.experiment_id)
+    exp_id = c.get_run(tracker.run_id).info.experiment_id
+    c.delete_experiment(exp_id)
+    ran = False
     with (
-        pytest.raises(TrackingError, match="is deleted: restore it"),
+        pytest.raises(ValueError, match=f"is deleted: restore it .*--experiment-id {exp_id}"),
         tracked_run(tracking, {"seed": 0}),
     ):
-        pass
+        ran = True
+    assert not ran
 
 
 def test_runs_a_killed_process_left_running_are_ended_by_the_next_run_into_its_out_dir(
@@ -564,3 +567,14 @@ def test_real_server(server, out_dir):
     assert 2 <= access.count("POST /api/2.0/mlflow/runs/log-batch") <= 5
     stored = list((root / "artifacts0").rglob("q_table.npz"))
     assert len(stored) == 1 and stored[0].read_bytes() == (out_dir / "q_table.npz").read_bytes()
+
+
+@pytest.mark.slow
+def test_a_deleted_experiment_on_a_server_is_refused_before_the_job_runs(server):
+    uri, _ = server
+    c = client(uri)
+    exp_id = c.create_experiment("deleted-on-server")
+    c.delete_experiment(exp_id)
+    with pytest.raises(ValueError, match=f"is deleted: restore it .*--experiment-id {exp_id}"):
+        check_tracking(local(uri, "deleted-on-server"))
+    check_tracking(local(uri, "not-deleted"))  # a missing experiment is created later: fine

@@ -55,8 +55,8 @@ def tracked_run(
         run_name: default ``<arena>-<agent>-seed<seed>``.
 
     Raises:
-        ValueError: see :func:`check_tracking`.
-        TrackingError: see above (also for a deleted experiment, found once the block ran).
+        ValueError: see :func:`check_tracking` (a deleted experiment among them).
+        TrackingError: see above (also for an experiment deleted after the check).
 
     """
     s = Settings.from_mapping(tracking)

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
+import json
 import os
+import sqlite3
 import urllib.error
 import urllib.request
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-from urllib.parse import urlsplit
+from urllib.parse import quote, urlsplit
 
 #: URI schemes a job may log to: a local SQLite file or an MLflow tracking server.
 SCHEMES = ("sqlite", "http", "https")
@@ -20,6 +23,8 @@ CHECK_TIMEOUT_S = 3.0
 #: protection: by default only localhost and private IPs), so a server reached by a name such
 #: as ``http://mlflow:5000`` answers ``/health`` and refuses the first logging call with 403.
 PROBE = "/api/2.0/mlflow/experiments/search?max_results=1"
+#: The experiment lookup of the start-up check (a deleted experiment is refused before work).
+GET_BY_NAME = "/api/2.0/mlflow/experiments/get-by-name?experiment_name="
 #: The body of MLflow's 403 for a Host it does not allow (mlflow.server.security_utils).
 INVALID_HOST = b"Invalid Host header"
 #: Defaults for MLflow's HTTP client (the user's environment wins). MLflow's own defaults
@@ -56,6 +61,39 @@ class Settings:
         return cls(enabled, uri, experiment, None if sweep_id is None else str(sweep_id))
 
 
+def deleted_experiment(name: str, uri: str, experiment_id: str) -> str:
+    """The one line for a deleted experiment, with the command that restores it."""
+    return (
+        f"MLflow experiment {name!r} in {uri} is deleted: restore it (mlflow experiments "
+        f"restore --experiment-id {experiment_id}) or set tracking.experiment"
+    )
+
+
+def _deleted_id(s: Settings) -> str | None:
+    """The id of experiment ``s.experiment`` if the store holds it deleted, else None.
+
+    Read without MLflow, before any work: SQLite read-only (MLflow's ``experiments``
+    table), a server through ``experiments/get-by-name``. Anything unexpected (no database
+    yet, no such table, an error answer) is None: MLflow decides later, in the tracker.
+    """
+    try:
+        if s.uri.startswith("sqlite:"):
+            path = _sqlite_path(s.uri)
+            if not path.is_file():
+                return None
+            query = "SELECT experiment_id, lifecycle_stage FROM experiments WHERE name = ?"
+            db = sqlite3.connect(f"{path.as_uri()}?mode=ro", uri=True, timeout=2.0)
+            with contextlib.closing(db):
+                row = db.execute(query, (s.experiment,)).fetchone()
+            return str(row[0]) if row and row[1] == "deleted" else None
+        url = f"{s.uri.rstrip('/')}{GET_BY_NAME}{quote(s.experiment)}"
+        with urllib.request.urlopen(url, timeout=CHECK_TIMEOUT_S) as response:
+            exp = json.loads(response.read())["experiment"]
+        return str(exp["experiment_id"]) if exp.get("lifecycle_stage") == "deleted" else None
+    except (OSError, ValueError, KeyError, sqlite3.Error):
+        return None
+
+
 def _sqlite_path(uri: str) -> Path:
     """The database file of a ``sqlite:///PATH`` URI (relative paths: from the cwd)."""
     return Path(os.path.abspath(uri[len("sqlite:///") :]))
@@ -66,8 +104,9 @@ def check_tracking(tracking: Mapping[str, Any]) -> None:
 
     Checks the URI scheme, that a SQLite file's directory exists, and that a tracking
     server answers ``GET <uri>`` + :data:`PROBE` within :data:`CHECK_TIMEOUT_S` and accepts
-    the Host of ``uri``. A server asking for credentials (401) passes: MLflow's client sends
-    ``MLFLOW_TRACKING_USERNAME``/``_PASSWORD`` or ``_TOKEN`` itself. Does nothing when
+    the Host of ``uri``, and that the store does not hold ``tracking.experiment`` deleted
+    (:func:`_deleted_id`). A server asking for credentials (401) passes: MLflow's client
+    sends ``MLFLOW_TRACKING_USERNAME``/``_PASSWORD`` or ``_TOKEN`` itself. Does nothing when
     tracking is off. Does not import MLflow.
 
     Raises:
@@ -96,7 +135,15 @@ def check_tracking(tracking: Mapping[str, Any]) -> None:
                 f"tracking.uri {s.uri!r}: directory {folder} does not exist; create it or "
                 "point tracking.uri elsewhere"
             )
-        return
+    else:
+        _probe_server(s)
+    deleted = _deleted_id(s)
+    if deleted is not None:
+        raise ValueError(deleted_experiment(s.experiment, s.uri, deleted))
+
+
+def _probe_server(s: Settings) -> None:
+    """Refuse a server that does not answer :data:`PROBE` as an MLflow server would."""
     url = f"{s.uri.rstrip('/')}{PROBE}"
     try:
         with urllib.request.urlopen(url, timeout=CHECK_TIMEOUT_S) as response:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from pipeline.tracking.settings import _sqlite_path
+from pipeline.tracking.settings import _sqlite_path, deleted_experiment
 
 
 def _experiment_id(client: Any, name: str, uri: str) -> str:
@@ -29,10 +29,7 @@ def _experiment_id(client: Any, name: str, uri: str) -> str:
             if exp is None:
                 raise
     if exp.lifecycle_stage != "active":
-        raise ValueError(
-            f"MLflow experiment {name!r} in {uri} is deleted: restore it (mlflow experiments "
-            f"restore --experiment-id {exp.experiment_id}) or set tracking.experiment"
-        )
+        raise ValueError(deleted_experiment(name, uri, exp.experiment_id))
     return exp.experiment_id
 
 
