@@ -1,5 +1,9 @@
+import os
 import subprocess
 import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def bench(*args):
@@ -60,6 +64,19 @@ def test_study_benchmark_counts_overlapping_runs_once_and_the_time_between_them(
 def test_study_benchmark_refuses_a_directory_that_is_no_checkout(tmp_path):
     proc = bench("study", "--dir", str(tmp_path))
     assert proc.returncode == 1 and "has no dvc.yaml" in proc.stderr
+
+
+def test_study_benchmark_without_dvc_on_path_says_what_to_activate():
+    env = {**os.environ, "PATH": "/nonexistent"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "pipeline.bench", "study", "--dir", str(REPO)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+    assert proc.returncode == 1
+    assert proc.stderr.strip().splitlines()[-1].startswith("error: dvc is not on PATH: activate")
 
 
 def test_scale_benchmark_prints_its_table_against_the_in_process_learner():

@@ -12,6 +12,7 @@ last row is the time outside every run (process start-up, imports, DVC's own wor
 The cores are the whole machine's: measure on a quiet one.
 """
 
+import shutil
 import subprocess
 import threading
 import time
@@ -151,6 +152,11 @@ def main(directory: str, dvc_args: list[str], interval: float) -> None:
     root = Path(directory).resolve()
     if not (root / "dvc.yaml").is_file() or not (root / "conf" / "study.yaml").is_file():
         raise SystemExit(f"error: {root} has no dvc.yaml or conf/study.yaml: give --dir a checkout")
+    if shutil.which("dvc") is None:
+        raise SystemExit(
+            "error: dvc is not on PATH: activate the project's environment "
+            "(e.g. source .venv/bin/activate), whose python the stages run too"
+        )
     study = yaml.safe_load((root / "conf" / "study.yaml").read_text())
     start = time.time()
     with CpuSampler(interval) as sampler:
