@@ -1,21 +1,25 @@
 # The study end to end: `dvc repro` (what it runs: conf/study.yaml; parameters: conf/).
 # Every stage is a `python -m pipeline.stages.<name>` Hydra app; its params are the conf/
 # files it composes (DVC only watches them; conf/ stays the one source of truth) and its
-# deps the code it runs and the artefacts it reads. Paths: pipeline/study.py. Every stage is
-# given its out_dir: a stage's own default is runs/<stage>/..., outside the study's artefacts.
+# deps the code it runs and the artefacts it reads. Paths: pipeline/study.py. The train,
+# extract, retrain and verify stages are Hydra multiruns over the units of a group (an arena;
+# an arena, agent and skill): conf/study_jobs/<stage>.yaml sweeps the seeds (and agents,
+# rules) of conf/study.yaml, and each job writes its unit's own directory inside the stage's
+# one DVC out. Every job is given its out_dir: a stage's own default is runs/<stage>/...,
+# outside the study's artefacts.
 vars:
   - conf/study.yaml          # name, seeds, units, experiment, arenas, agents, skill_agents, skills
 
 stages:
-  train:                     # Hypothesis 1: one universal RF, one learner, every arena
-    matrix:
-      arena: ${arenas}
-      agent: ${agents}
-      seed: ${seeds}
+  train:                     # Hypothesis 1: one universal RF, one learner, every arena:
+    matrix:                  # a stage per arena; its jobs (every agent x seed, conf/study_jobs/)
+      arena: ${arenas}       # run as Ray tasks of one Hydra multirun (both cores)
     cmd: >-
-      python -m pipeline.stages.train arena=${item.arena} agent=${item.agent}
-      seed=${item.seed} experiment=${experiment} tracking.sweep_id=study-${name}
-      out_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
+      python -m pipeline.stages.train --multirun hydra/launcher=ray +study_jobs=train
+      +hydra.launcher.ray.init.include_dashboard=false
+      arena=${item.arena} experiment=${experiment} tracking.sweep_id=study-${name}
+      'out_dir=artifacts/train/${item.arena}/\${agent.name}-seed\${seed}'
+      hydra.sweep.dir=runs/study/train/${item.arena}
     deps:                    # the code of a stage that runs an agent (pipeline/agents: the plugins)
       - pipeline/stages/train.py
       - pipeline/stages/__init__.py
@@ -29,27 +33,32 @@ stages:
       - pipeline/schema.py
       - pipeline/config.py
       - pipeline/io.py
+      - conf/agent               # every agent of the study (a file per agent)
+      - conf/study_jobs/train.yaml
     params:
+      - conf/study.yaml:
+          - agents
+          - seeds
       - conf/config.yaml:
       - conf/arena/${item.arena}.yaml:
-      - conf/agent/${item.agent}.yaml:
       - conf/robot/default.yaml:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:
     outs:
-      - artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
+      - artifacts/train/${item.arena}
 
-  extract:                   # the skill RF of each trained policy (both exit rules)
-    matrix:
+  extract:                   # the skill RF of each trained policy (both exit rules), every seed:
+    matrix:                  # one Hydra multirun in one process (its jobs take seconds)
       arena: ${arenas}
       agent: ${skill_agents}
       skill: ${skills}
-      seed: ${seeds}
     cmd: >-
-      python -m pipeline.stages.extract arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} seed=${item.seed} experiment=${experiment} tracking.sweep_id=study-${name}
-      train_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
-      out_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
+      python -m pipeline.stages.extract --multirun +study_jobs=extract
+      arena=${item.arena} agent=${item.agent}
+      skill=${item.skill} experiment=${experiment} tracking.sweep_id=study-${name}
+      'train_dir=artifacts/train/${item.arena}/${item.agent}-seed\${seed}'
+      'out_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}/seed\${seed}'
+      hydra.sweep.dir=runs/study/extract/${item.arena}-${item.agent}-${item.skill}
     deps:
       - pipeline/stages/extract.py
       - pipeline/stages/skill_inputs.py
@@ -60,8 +69,11 @@ stages:
       - pipeline/mdp
       - pipeline/agents
       - pipeline/arena
-      - artifacts/train/${item.arena}-${item.agent}-seed${item.seed}
+      - conf/study_jobs/extract.yaml
+      - artifacts/train/${item.arena}
     params:
+      - conf/study.yaml:
+          - seeds
       - conf/extract.yaml:
       - conf/skill/${item.skill}.yaml:
       - conf/arena/${item.arena}.yaml:
@@ -70,22 +82,21 @@ stages:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:
     outs:
-      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
+      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}
 
-  retrain:                   # pi_M' from scratch on the skill MDP M', both exit rules at once:
-    matrix:                  # one Hydra multirun of two jobs, run as Ray tasks (both cores)
+  retrain:                   # pi_M' from scratch on the skill MDP M', every seed x both exit
+    matrix:                  # rules: one Hydra multirun, its jobs run as Ray tasks (both cores)
       arena: ${arenas}
       agent: ${skill_agents}
       skill: ${skills}
-      seed: ${seeds}
     cmd: >-
-      python -m pipeline.stages.retrain --multirun hydra/launcher=ray rule=paper,exit_value
+      python -m pipeline.stages.retrain --multirun hydra/launcher=ray +study_jobs=retrain
       +hydra.launcher.ray.init.include_dashboard=false
       arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} seed=${item.seed} experiment=${experiment} tracking.sweep_id=study-${name}
-      extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
-      'out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-\${rule}-seed${item.seed}'
-      hydra.sweep.dir=runs/study/retrain/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
+      skill=${item.skill} experiment=${experiment} tracking.sweep_id=study-${name}
+      'extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}/seed\${seed}'
+      'out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}/\${rule}-seed\${seed}'
+      hydra.sweep.dir=runs/study/retrain/${item.arena}-${item.agent}-${item.skill}
     deps:
       - pipeline/stages/retrain.py
       - pipeline/stages/skill_inputs.py
@@ -97,8 +108,11 @@ stages:
       - pipeline/agents
       - pipeline/arena
       - conf/retrain_agent        # the budget on M' of agents that have one (dqn)
-      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.seed}
+      - conf/study_jobs/retrain.yaml
+      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}
     params:
+      - conf/study.yaml:
+          - seeds
       - conf/retrain.yaml:
       - conf/skill/${item.skill}.yaml:
       - conf/arena/${item.arena}.yaml:
@@ -107,25 +121,25 @@ stages:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:
     outs:
-      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${item.seed}
-      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${item.seed}
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}
 
-  verify:                    # Hypothesis 2: pi_M' against pi_M on the skill, both rules
-    matrix:
-      arena: ${arenas}
+  verify:                    # Hypothesis 2: pi_M' against pi_M on the skill, both rules, every
+    matrix:                  # unit (a seed and its noise floor, pi_M of another seed): one
+      arena: ${arenas}       # Hydra multirun, its jobs run as Ray tasks (both cores)
       agent: ${skill_agents}
       skill: ${skills}
-      unit: ${units}             # a seed and its noise floor (pi_M of another seed)
     cmd: >-
-      python -m pipeline.stages.verify arena=${item.arena} agent=${item.agent}
-      skill=${item.skill} seed=${item.unit.seed} experiment=${experiment} tracking.sweep_id=study-${name}
-      train_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.unit.seed}
-      extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
-      retrain_dirs.paper=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${item.unit.seed}
-      retrain_dirs.exit_value=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${item.unit.seed}
-      reference_train_dir=artifacts/train/${item.arena}-${item.agent}-seed${item.unit.floor}
-      reference_seed=${item.unit.floor}
-      out_dir=artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
+      python -m pipeline.stages.verify --multirun hydra/launcher=ray +study_jobs=verify
+      +hydra.launcher.ray.init.include_dashboard=false
+      arena=${item.arena} agent=${item.agent}
+      skill=${item.skill} experiment=${experiment} tracking.sweep_id=study-${name}
+      'train_dir=artifacts/train/${item.arena}/${item.agent}-seed\${seed}'
+      'extract_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}/seed\${seed}'
+      'retrain_dirs.paper=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}/paper-seed\${seed}'
+      'retrain_dirs.exit_value=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}/exit_value-seed\${seed}'
+      'reference_train_dir=artifacts/train/${item.arena}/${item.agent}-seed\${reference_seed}'
+      'out_dir=artifacts/verify/${item.arena}-${item.agent}-${item.skill}/seed\${seed}'
+      hydra.sweep.dir=runs/study/verify/${item.arena}-${item.agent}-${item.skill}
     deps:
       - pipeline/stages/verify.py
       - pipeline/stages/skill_inputs.py
@@ -136,12 +150,13 @@ stages:
       - pipeline/mdp
       - pipeline/agents
       - pipeline/arena
-      - artifacts/train/${item.arena}-${item.agent}-seed${item.unit.seed}
-      - artifacts/train/${item.arena}-${item.agent}-seed${item.unit.floor}
-      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
-      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-paper-seed${item.unit.seed}
-      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}-exit_value-seed${item.unit.seed}
+      - conf/study_jobs/verify.yaml
+      - artifacts/train/${item.arena}
+      - artifacts/extract/${item.arena}-${item.agent}-${item.skill}
+      - artifacts/retrain/${item.arena}-${item.agent}-${item.skill}
     params:
+      - conf/study.yaml:
+          - units
       - conf/verify.yaml:
       - conf/skill/${item.skill}.yaml:
       - conf/arena/${item.arena}.yaml:
@@ -150,7 +165,7 @@ stages:
       - conf/rf/universal.yaml:
       - conf/experiment/${experiment}.yaml:
     outs:
-      - artifacts/verify/${item.arena}-${item.agent}-${item.skill}-seed${item.unit.seed}
+      - artifacts/verify/${item.arena}-${item.agent}-${item.skill}
 
   transfer:                  # every policy (every seed) in every arena; the order over arenas
     cmd: >-
@@ -207,18 +222,18 @@ stages:
 # `dvc metrics show`: the default study's runs (a smaller study shows "-" for the rest).
 metrics:
   - reports/summary.json
-  - artifacts/train/obstacles-qlearning-seed0/metrics.json
-  - artifacts/train/wall_hole-qlearning-seed0/metrics.json
-  - artifacts/train/corridor-qlearning-seed0/metrics.json
-  - artifacts/train/obstacles-dqn-seed0/metrics.json
-  - artifacts/train/wall_hole-dqn-seed0/metrics.json
-  - artifacts/train/corridor-dqn-seed0/metrics.json
-  - artifacts/verify/obstacles-qlearning-near_obstacle-seed0/verify.json
-  - artifacts/verify/wall_hole-qlearning-near_obstacle-seed0/verify.json
-  - artifacts/verify/corridor-qlearning-near_obstacle-seed0/verify.json
-  - artifacts/verify/obstacles-dqn-near_obstacle-seed0/verify.json
-  - artifacts/verify/wall_hole-dqn-near_obstacle-seed0/verify.json
-  - artifacts/verify/corridor-dqn-near_obstacle-seed0/verify.json
+  - artifacts/train/obstacles/qlearning-seed0/metrics.json
+  - artifacts/train/wall_hole/qlearning-seed0/metrics.json
+  - artifacts/train/corridor/qlearning-seed0/metrics.json
+  - artifacts/train/obstacles/dqn-seed0/metrics.json
+  - artifacts/train/wall_hole/dqn-seed0/metrics.json
+  - artifacts/train/corridor/dqn-seed0/metrics.json
+  - artifacts/verify/obstacles-qlearning-near_obstacle/seed0/verify.json
+  - artifacts/verify/wall_hole-qlearning-near_obstacle/seed0/verify.json
+  - artifacts/verify/corridor-qlearning-near_obstacle/seed0/verify.json
+  - artifacts/verify/obstacles-dqn-near_obstacle/seed0/verify.json
+  - artifacts/verify/wall_hole-dqn-near_obstacle/seed0/verify.json
+  - artifacts/verify/corridor-dqn-near_obstacle/seed0/verify.json
 
 # `dvc plots show` -> dvc_plots/index.html, offline (the page and the templates: .dvc/plots/).
 # The learning curves: one plot per agent (its own step axis) over every arena and seed of
@@ -231,15 +246,15 @@ plots:
       x_label: robot-steps
       y_label: success rate of the training episodes
       y:
-        artifacts/train/obstacles-qlearning-seed0/learning_curve.csv: train/success_rate
-        artifacts/train/obstacles-qlearning-seed1/learning_curve.csv: train/success_rate
-        artifacts/train/obstacles-qlearning-seed2/learning_curve.csv: train/success_rate
-        artifacts/train/wall_hole-qlearning-seed0/learning_curve.csv: train/success_rate
-        artifacts/train/wall_hole-qlearning-seed1/learning_curve.csv: train/success_rate
-        artifacts/train/wall_hole-qlearning-seed2/learning_curve.csv: train/success_rate
-        artifacts/train/corridor-qlearning-seed0/learning_curve.csv: train/success_rate
-        artifacts/train/corridor-qlearning-seed1/learning_curve.csv: train/success_rate
-        artifacts/train/corridor-qlearning-seed2/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles/qlearning-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles/qlearning-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles/qlearning-seed2/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole/qlearning-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole/qlearning-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole/qlearning-seed2/learning_curve.csv: train/success_rate
+        artifacts/train/corridor/qlearning-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/corridor/qlearning-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/corridor/qlearning-seed2/learning_curve.csv: train/success_rate
   - learning_curves_dqn:
       title: "DQN: training success rate (every arena and seed)"
       template: learning_curves
@@ -247,15 +262,15 @@ plots:
       x_label: robot-steps
       y_label: success rate of the training episodes
       y:
-        artifacts/train/obstacles-dqn-seed0/learning_curve.csv: train/success_rate
-        artifacts/train/obstacles-dqn-seed1/learning_curve.csv: train/success_rate
-        artifacts/train/obstacles-dqn-seed2/learning_curve.csv: train/success_rate
-        artifacts/train/wall_hole-dqn-seed0/learning_curve.csv: train/success_rate
-        artifacts/train/wall_hole-dqn-seed1/learning_curve.csv: train/success_rate
-        artifacts/train/wall_hole-dqn-seed2/learning_curve.csv: train/success_rate
-        artifacts/train/corridor-dqn-seed0/learning_curve.csv: train/success_rate
-        artifacts/train/corridor-dqn-seed1/learning_curve.csv: train/success_rate
-        artifacts/train/corridor-dqn-seed2/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles/dqn-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles/dqn-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/obstacles/dqn-seed2/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole/dqn-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole/dqn-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/wall_hole/dqn-seed2/learning_curve.csv: train/success_rate
+        artifacts/train/corridor/dqn-seed0/learning_curve.csv: train/success_rate
+        artifacts/train/corridor/dqn-seed1/learning_curve.csv: train/success_rate
+        artifacts/train/corridor/dqn-seed2/learning_curve.csv: train/success_rate
   - agreement:
       title: "Hypothesis 2: learned agreement of pi_M' with pi_M (visited skill states)"
       template: agreement        # .dvc/plots/agreement.json: labels in full

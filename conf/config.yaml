@@ -13,7 +13,7 @@ defaults:
 
 seed: 0                      # drives training starts, exploration and Ray workers
 resume: false                # agent=dqn: continue from <out_dir>.checkpoint/checkpoint.pt
-out_dir: ${urf.out_dir:train/${arena.name}-${agent.name}-seed${seed}}   # docs/running.md: where outputs go
+out_dir: ${urf.out_dir:train/${arena.name}/${agent.name}-seed${seed}}   # docs/running.md: where outputs go
 
 eval:
   episodes: 200              # greedy evaluation from this many random starts

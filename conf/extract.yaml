@@ -14,8 +14,8 @@ defaults:
   - experiment: null       # conf/experiment/: changes on top of all of the above
 
 seed: 0                      # drives the rollout starts and their exploration
-train_dir: artifacts/train/${arena.name}-${agent.name}-seed${seed}   # holds q_table.npz
-out_dir: ${urf.out_dir:extract/${arena.name}-${agent.name}-${skill.name}-seed${seed}}
+train_dir: artifacts/train/${arena.name}/${agent.name}-seed${seed}   # holds q_table.npz
+out_dir: ${urf.out_dir:extract/${arena.name}-${agent.name}-${skill.name}/seed${seed}}
 
 rollout:                     # the experience of pi_M the exits are observed in
   episodes: 1000             # episodes from the start region (~130 steps each)

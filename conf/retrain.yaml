@@ -19,8 +19,8 @@ defaults:
 
 seed: 0                      # drives starts and exploration of the Q-learner on M'
 rule: exit_value             # exit reward: paper (eq. 3, Q_M(s, a)) or exit_value (r + gamma V_M(s'))
-extract_dir: artifacts/extract/${arena.name}-${agent.name}-${skill.name}-seed${seed}   # holds skill_rf.npz
-out_dir: ${urf.out_dir:retrain/${arena.name}-${agent.name}-${skill.name}-${rule}-seed${seed}}
+extract_dir: artifacts/extract/${arena.name}-${agent.name}-${skill.name}/seed${seed}   # holds skill_rf.npz
+out_dir: ${urf.out_dir:retrain/${arena.name}-${agent.name}-${skill.name}/${rule}-seed${seed}}
 
 agent:
   select_by: return          # policy selection on M': mean discounted return in M'

@@ -9,7 +9,7 @@ defaults:
   - _self_
   - experiment: null       # conf/experiment/: changes on top of all of the above
 
-artifacts: artifacts                 # the policies: <artifacts>/train/<arena>-<agent>-seed<seed>/
+artifacts: artifacts                 # the policies: <artifacts>/train/<arena>/<agent>-seed<seed>/
 extra_targets: [open]                # arenas a policy is also evaluated in (not trained in)
 out_dir: ${urf.out_dir:transfer}
 

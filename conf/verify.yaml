@@ -13,16 +13,16 @@ defaults:
   - experiment: null       # conf/experiment/: changes on top of all of the above
 
 seed: 0
-train_dir: artifacts/train/${arena.name}-${agent.name}-seed${seed}       # q_table.npz (pi_M)
-extract_dir: artifacts/extract/${arena.name}-${agent.name}-${skill.name}-seed${seed}   # skill_rf.npz, experience.npz
+train_dir: artifacts/train/${arena.name}/${agent.name}-seed${seed}       # q_table.npz (pi_M)
+extract_dir: artifacts/extract/${arena.name}-${agent.name}-${skill.name}/seed${seed}   # skill_rf.npz, experience.npz
 retrain_dirs:                                                            # q_skill.npz per rule (pi_M')
-  paper: artifacts/retrain/${arena.name}-${agent.name}-${skill.name}-paper-seed${seed}
-  exit_value: artifacts/retrain/${arena.name}-${agent.name}-${skill.name}-exit_value-seed${seed}
+  paper: artifacts/retrain/${arena.name}-${agent.name}-${skill.name}/paper-seed${seed}
+  exit_value: artifacts/retrain/${arena.name}-${agent.name}-${skill.name}/exit_value-seed${seed}
 # optional: q_table.npz of pi_M from another training seed -> skill/baseline/agreement_*, how
 # far two runs of the same learner on M itself agree on the skill (the ceiling of learning)
 reference_train_dir: null
 reference_seed: null           # its training seed (must differ from seed)
-out_dir: ${urf.out_dir:verify/${arena.name}-${agent.name}-${skill.name}-seed${seed}}
+out_dir: ${urf.out_dir:verify/${arena.name}-${agent.name}-${skill.name}/seed${seed}}
 
 eval:                        # the same starts as train's evaluation (conf/config.yaml)
   episodes: 200

@@ -1,8 +1,11 @@
 """Where the Hydra config tree lives, its resolvers, loading one group file, and YAML checks.
 
 Importing this module registers the config's resolvers: ``${urf.out_dir:<path>}`` (a
-stage's default ``out_dir``, :func:`default_out_dir`) and ``${urf.staging:<out_dir>}``
-(Hydra's run directory: where the stage stages ``out_dir``, :func:`pipeline.io.staging_dir`).
+stage's default ``out_dir``, :func:`default_out_dir`), ``${urf.staging:<out_dir>}``
+(Hydra's run directory: where the stage stages ``out_dir``, :func:`pipeline.io.staging_dir`),
+and the study's own, which read ``conf/study.yaml`` for the sweeps of ``conf/study_jobs/``:
+``${urf.study:<key>}`` (a list of it as a sweep, :func:`study_sweep`) and
+``${urf.floor:<seed>}`` (the noise-floor seed of a Hypothesis 2 unit, :func:`unit_floor`).
 """
 
 import os
@@ -39,11 +42,38 @@ def default_out_dir(path: str) -> str:
     return str(RUNS / path)
 
 
+def _study() -> dict[str, Any]:
+    return yaml.safe_load((CONF_DIR / "study.yaml").read_text()) or {}
+
+
+def study_sweep(key: str) -> str:
+    """The values of ``conf/study.yaml``'s list ``key`` as a Hydra sweep: ``"0,1,2"``.
+
+    ``units.seed`` gives the seeds of the Hypothesis 2 units. Raises ``ValueError`` (one
+    line, naming the key) when the list is missing or empty.
+    """
+    head, _, field = key.partition(".")
+    values = _study().get(head)
+    if not isinstance(values, list) or not values:
+        raise ValueError(f"conf/study.yaml: `{head}` must be a non-empty list")
+    return ",".join(str(v[field] if field else v) for v in values)
+
+
+def unit_floor(seed: int) -> int:
+    """The noise-floor seed of the Hypothesis 2 unit of ``seed`` (``conf/study.yaml: units``)."""
+    floors = [u["floor"] for u in _study().get("units") or [] if u["seed"] == seed]
+    if len(floors) != 1:
+        raise ValueError(f"conf/study.yaml: `units` must have one entry with seed {seed}")
+    return int(floors[0])
+
+
 def _register_resolvers() -> None:
     OmegaConf.register_new_resolver("urf.out_dir", default_out_dir, replace=True)
     OmegaConf.register_new_resolver(
         "urf.staging", lambda out: str(staging_dir(str(out))), replace=True
     )
+    OmegaConf.register_new_resolver("urf.study", study_sweep, replace=True)
+    OmegaConf.register_new_resolver("urf.floor", unit_floor, replace=True)
 
 
 _register_resolvers()

@@ -4,7 +4,7 @@
 [--seeds 0,1,2] [--out DIR] [--train KEY=VALUE]... [--dry-run] [KEY=VALUE ...]``
 
 For every arena, agent and seed it looks for the train stage's model in
-``<artifacts>/train/<arena>-<agent>-seed<seed>/`` (:func:`pipeline.study.train_dir`, the
+``<artifacts>/train/<arena>/<agent>-seed<seed>/`` (:func:`pipeline.study.train_dir`, the
 study's own layout, so the study's policies can sit there already). It runs
 ``python -m pipeline.stages.train`` for each one that is missing, then
 ``python -m pipeline.stages.transfer`` over all of them into ``--out`` (default
@@ -131,7 +131,7 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="python -m pipeline.order_study", description=__doc__.split("\n")[0]
     )
-    ap.add_argument("--artifacts", required=True, help="holds train/<arena>-<agent>-seed<s>/")
+    ap.add_argument("--artifacts", required=True, help="holds train/<arena>/<agent>-seed<s>/")
     ap.add_argument("--arenas", type=names, required=True, help="conf/arena names: a,b,c")
     ap.add_argument("--agents", type=names, default=["qlearning"], help="default qlearning")
     ap.add_argument(

@@ -8,7 +8,7 @@ trained with; :func:`combine_seeds` gives the mean over training seeds and its p
 CI from :func:`~pipeline.skills.stats.hierarchical_bootstrap` (seeds resampled, then each
 chosen seed's starts). From the command line, one line per train run and the combined score::
 
-    python -m pipeline.scoring heldout runs/train/obstacles-qlearning-seed{0,1,2}
+    python -m pipeline.scoring heldout runs/train/obstacles/qlearning-seed{0,1,2}
 """
 
 import argparse

@@ -204,7 +204,7 @@ def test_cli_refuses_a_bad_value_with_one_line(tmp_path):
 
 def test_the_dqn_experiment_selects_the_neural_agent():
     cfg = compose_config("experiment=dqn")
-    assert cfg.agent.name == "dqn" and cfg.out_dir == "runs/train/obstacles-dqn-seed0"
+    assert cfg.agent.name == "dqn" and cfg.out_dir == "runs/train/obstacles/dqn-seed0"
     assert cfg.agent.loss.n_steps == 3 and cfg.resume is False
 
 
@@ -214,7 +214,7 @@ def test_the_dqn_experiment_selects_the_neural_agent():
 def test_a_damaged_network_is_one_line_naming_it_and_its_stage(tmp_path, how):
     from pipeline.agents.dqn.parts import load_q_net, make_qnet, save_q_net
 
-    run_dir = tmp_path / "artifacts" / "train" / "obstacles-dqn-seed0"
+    run_dir = tmp_path / "artifacts" / "train" / "obstacles" / "dqn-seed0"
     run_dir.mkdir(parents=True)
     save_q_net(run_dir / "q_net.pt", make_qnet(11, 3, (8,)), {"n_obs": 11, "n_actions": 3})
     whole = (run_dir / "q_net.pt").read_bytes()

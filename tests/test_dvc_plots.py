@@ -254,7 +254,7 @@ def test_each_run_and_case_is_named_in_full_in_the_drawn_plots(plots_repo, drawn
     texts = svg_texts(drawn)
     assert not [t for t in texts if "…" in t], "a label was cut off"
     curves = [name for name in plot_files(project_plots())[0] if name.endswith("curve.csv")]
-    assert {Path(name).parent.name for name in curves} <= set(texts)  # legends: the runs
+    assert {run_label(Path(name).parent) for name in curves} <= set(texts)  # legends: the runs
     with (plots_repo / "reports/agreement.csv").open() as f:
         assert {row["case"] for row in csv.DictReader(f)} <= set(texts)
 
@@ -264,10 +264,15 @@ def test_the_learning_curves_draw_each_run_of_the_agent_as_one_line_in_its_own_c
     study = yaml.safe_load((CONF_DIR / "study.yaml").read_text())
     for agent in study["agents"]:
         colours = line_colours(plot_dom(drawn, f"learning_curves_{agent}"))
-        runs = {train_dir(a, agent, s).name for a in study["arenas"] for s in study["seeds"]}
+        runs = {run_label(train_dir(a, agent, s)) for a in study["arenas"] for s in study["seeds"]}
         assert set(colours) == runs
         assert all(len(lines) == 1 for lines in colours.values())
         assert len({lines[0] for lines in colours.values()}) == len(runs)
+
+
+def run_label(run: Path) -> str:
+    """A learning curve's legend entry: ``<arena>/<agent>-seed<seed>``, its run's last two dirs."""
+    return "/".join(run.parts[-2:])
 
 
 def load_builder():

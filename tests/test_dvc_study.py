@@ -20,6 +20,7 @@ REPO = CONF_DIR.parent
 ARENAS = ["obstacles", "corridor"]
 AGENTS = ["qlearning", "dqn"]
 SEEDS = [0, 1]
+SKILL_STAGES = ("extract", "retrain", "verify")
 pytestmark = pytest.mark.slow
 
 
@@ -66,12 +67,9 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
     ran = {
         line.split("'")[1] for line in first_repro.splitlines() if line.startswith("Running stage")
     }
-    runs = [(a, g, s) for a in ARENAS for g in AGENTS for s in SEEDS]
-    assert ran == {
-        *(f"train@{a}-{g}-{s}" for a, g, s in runs),
-        *(f"extract@{a}-{g}-near_obstacle-{s}" for a, g, s in runs),
-        *(f"retrain@{a}-{g}-near_obstacle-{s}" for a, g, s in runs),  # both rules at once
-        *(f"verify@{a}-{g}-near_obstacle-unit{s}" for a, g, s in runs),
+    assert ran == {  # a stage per arena (train) or case: its seeds (and rules) are its jobs
+        *(f"train@{a}" for a in ARENAS),
+        *(f"{k}@{a}-{g}-near_obstacle" for k in SKILL_STAGES for a in ARENAS for g in AGENTS),
         "transfer",
         "report",
     }
@@ -117,7 +115,7 @@ def test_the_transfer_diagonal_repeats_each_policys_own_evaluation(clone, first_
         rows = list(csv.DictReader(f))
     for arena, agent in ((a, g) for a in ARENAS for g in AGENTS):
         own = json.loads(
-            (clone / f"artifacts/train/{arena}-{agent}-seed0/metrics.json").read_text()
+            (clone / f"artifacts/train/{arena}/{agent}-seed0/metrics.json").read_text()
         )
         (diagonal,) = [
             r for r in rows if r["agent"] == agent and r["trained_in"] == r["evaluated_in"] == arena
@@ -250,17 +248,8 @@ def test_editing_one_arena_marks_only_its_stages_and_the_summaries(clone, first_
     finally:
         path.write_text(original)
     assert changed == {
-        *(
-            f"{stage}@corridor-{agent}{rest}"
-            for agent in AGENTS
-            for seed in SEEDS
-            for stage, rest in (
-                ("train", f"-{seed}"),
-                ("extract", f"-near_obstacle-{seed}"),
-                ("retrain", f"-near_obstacle-{seed}"),
-                ("verify", f"-near_obstacle-unit{seed}"),
-            )
-        ),
+        "train@corridor",
+        *(f"{stage}@corridor-{agent}-near_obstacle" for stage in SKILL_STAGES for agent in AGENTS),
         "transfer",  # every policy in every arena
         "report",  # Fig. 1 draws every arena
     }
@@ -270,7 +259,7 @@ def test_metrics_and_plots_show_the_study(clone, first_repro, tmp_path):
     metrics = json.loads(dvc(clone, "metrics", "show", "--json"))
     files = next(iter(metrics.values()))["data"]
     assert "eval/success_rate" in json.dumps(
-        files["artifacts/train/obstacles-qlearning-seed0/metrics.json"]
+        files["artifacts/train/obstacles/qlearning-seed0/metrics.json"]
     )
     assert "h1/obstacles/qlearning/success_rate" in json.dumps(files["reports/summary.json"])
     dvc(clone, "plots", "show", "-o", str(tmp_path / "plots"))

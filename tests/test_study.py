@@ -4,6 +4,7 @@ A stage run by hand reads the study's artefacts by default but writes under ``ru
 ``dvc.yaml`` writes the study's artefacts, and it names every ``out_dir``.
 """
 
+import itertools
 import shlex
 from pathlib import Path
 
@@ -17,7 +18,9 @@ from pipeline.study import (
     RUNS,
     extract_dir,
     retrain_dir,
+    skill_group,
     train_dir,
+    train_group,
     transfer_dir,
     verify_dir,
 )
@@ -69,58 +72,78 @@ def dvc_stages():
         }
 
 
-def test_dvc_yaml_runs_every_case_of_the_study_into_the_study_paths(dvc_stages):
-    seeds = STUDY["seeds"]
-    runs = [(a, g, s) for a in STUDY["arenas"] for g in STUDY["agents"] for s in seeds]
-    cases = [
-        (a, g, k, s)
-        for a in STUDY["arenas"]
-        for g in STUDY["skill_agents"]
-        for k in STUDY["skills"]
-        for s in seeds
+def _jobs(stage: str) -> list[dict[str, str]]:
+    """The jobs of a stage's multirun: its sweep (``conf/study_jobs/``) over conf/study.yaml."""
+    sweep = {"seed": [str(s) for s in STUDY["seeds"]]}
+    if stage == "train":
+        sweep["agent.name"] = STUDY["agents"]
+    if stage == "retrain":
+        sweep["rule"] = ["paper", "exit_value"]
+    keys = list(sweep)
+    return [dict(zip(keys, values, strict=True)) for values in itertools.product(*sweep.values())]
+
+
+def test_dvc_yaml_runs_a_stage_per_group_of_units_into_the_study_paths(dvc_stages):
+    groups = [
+        (a, g, k) for a in STUDY["arenas"] for g in STUDY["skill_agents"] for k in STUDY["skills"]
     ]
     expected = {
-        **{f"train@{a}-{g}-{s}": train_dir(a, g, s) for a, g, s in runs},
-        **{f"extract@{a}-{g}-{k}-{s}": extract_dir(a, g, k, s) for a, g, k, s in cases},
+        **{f"train@{a}": train_group(a) for a in STUDY["arenas"]},
         **{
-            f"retrain@{a}-{g}-{k}-{s}": [
-                retrain_dir(a, g, k, r, s) for r in ("paper", "exit_value")
-            ]
-            for a, g, k, s in cases
-        },
-        **{
-            f"verify@{a}-{g}-{k}-unit{i}": verify_dir(a, g, k, u["seed"])
-            for a, g, k, _ in cases[:: len(seeds)]
-            for i, u in enumerate(STUDY["units"])
+            f"{stage}@{a}-{g}-{k}": skill_group(stage, a, g, k)
+            for stage in ("extract", "retrain", "verify")
+            for a, g, k in groups
         },
         "transfer": transfer_dir(),
         "report": Path("reports"),
     }
-    assert {
-        name: [str(p) for p in (paths if isinstance(paths, list) else [paths])]
-        for name, paths in expected.items()
-    } == {name: outs for name, (_, outs) in dvc_stages.items()}
-    for name, (cmd, outs) in dvc_stages.items():
+    assert {name: [str(p)] for name, p in expected.items()} == {
+        name: outs for name, (_, outs) in dvc_stages.items()
+    }
+    for name, (cmd, _) in dvc_stages.items():
         assert cmd.startswith(f"python -m pipeline.stages.{name.split('@')[0]} "), name
         assert f"experiment={STUDY['experiment']}" in cmd, name
-        assert out_dirs(cmd) == outs, name  # never a stage's own default
+        assert "out_dir=" in cmd, name  # never a stage's own default
 
 
-def out_dirs(cmd: str) -> list[str]:
-    """The ``out_dir`` of each job of a stage's command (a multirun: one per ``rule``)."""
-    args = dict(a.split("=", 1) for a in shlex.split(cmd) if "=" in a)
-    rules = args["rule"].split(",") if "--multirun" in cmd else [None]
-    return [args["out_dir"].replace("${rule}", r) if r else args["out_dir"] for r in rules]
+@pytest.mark.parametrize("stage", ["train", "extract", "retrain", "verify"])
+def test_every_unit_of_the_study_is_one_job_inside_its_stages_out(stage, dvc_stages):
+    for name, (cmd, (out,)) in dvc_stages.items():
+        if not name.startswith(f"{stage}@"):
+            continue
+        args = shlex.split(cmd)
+        assert "--multirun" in args and f"+study_jobs={stage}" in args, name
+        if stage != "extract":  # extract's jobs take seconds: one process, no Ray
+            assert "hydra/launcher=ray" in args, name
+        sweep = next(a.split("=", 1)[1] for a in args if a.startswith("hydra.sweep.dir="))
+        assert Path(sweep).parts[0] == str(RUNS), name  # job logs: not a DVC output
+        template = dict(a.split("=", 1) for a in args if "=" in a)["out_dir"]
+        arena, agent, skill = (name.split("@")[1].split("-") + ["", ""])[:3]
+        jobs = _jobs(stage)
+        got = [Path(_fill(template, job)) for job in jobs]
+        assert got == [_job_dir(stage, arena, agent, skill, job) for job in jobs], name
+        if stage == "verify":  # each unit's noise floor: pi_M of its floor seed
+            reference = dict(a.split("=", 1) for a in args if "=" in a)["reference_train_dir"]
+            assert [
+                Path(_fill(reference, {"reference_seed": str(u["floor"])})) for u in STUDY["units"]
+            ] == [train_dir(arena, agent, u["floor"]) for u in STUDY["units"]], name
+        assert all(Path(out) in p.parents for p in got), name
 
 
-def test_retrain_runs_both_exit_rules_of_a_unit_as_ray_tasks_outside_the_study_paths(dvc_stages):
-    for name, (cmd, _) in dvc_stages.items():
-        if name.startswith("retrain@"):
-            args = shlex.split(cmd)
-            assert "--multirun" in args and "hydra/launcher=ray" in args, name
-            assert "rule=paper,exit_value" in args, name
-            sweep = next(a.split("=", 1)[1] for a in args if a.startswith("hydra.sweep.dir="))
-            assert Path(sweep).parts[0] == str(RUNS), name  # job logs: not a DVC output
+def _job_dir(stage: str, arena: str, agent: str, skill: str, job: dict[str, str]) -> Path:
+    seed = int(job["seed"])
+    if stage == "train":
+        return train_dir(arena, job["agent.name"], seed)
+    if stage == "retrain":
+        return retrain_dir(arena, agent, skill, job["rule"], seed)
+    return {"extract": extract_dir, "verify": verify_dir}[stage](arena, agent, skill, seed)
+
+
+def _fill(template: str, job: dict[str, str]) -> str:
+    for key, value in job.items():
+        template = template.replace("${" + key + "}", value)
+    assert "${" not in template, template
+    return template
 
 
 def test_every_seed_is_a_unit_once_with_the_floor_of_another_seed():
@@ -141,3 +164,19 @@ def test_the_smoke_experiment_shrinks_every_stage_and_keeps_its_own_settings(nam
         assert smoke.agent.select_by == full.agent.select_by  # retrain scores by return in M'
     if "eval" in full:
         assert smoke.eval.episodes < full.eval.episodes
+
+
+def test_the_study_sweeps_read_conf_study_yaml(monkeypatch):
+    from pipeline import config
+
+    assert config.study_sweep("seeds") == ",".join(map(str, STUDY["seeds"]))
+    assert config.study_sweep("agents") == ",".join(STUDY["agents"])
+    assert config.study_sweep("units.seed") == ",".join(str(u["seed"]) for u in STUDY["units"])
+    assert [config.unit_floor(u["seed"]) for u in STUDY["units"]] == [
+        u["floor"] for u in STUDY["units"]
+    ]
+    monkeypatch.setattr(config, "_study", lambda: {"seeds": [], "units": [{"seed": 0, "floor": 1}]})
+    with pytest.raises(ValueError, match=r"conf/study.yaml: `seeds` must be a non-empty list"):
+        config.study_sweep("seeds")
+    with pytest.raises(ValueError, match=r"`units` must have one entry with seed 5"):
+        config.unit_floor(5)

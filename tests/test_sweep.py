@@ -49,7 +49,7 @@ def test_every_job_of_a_sweep_writes_its_own_out_dir(tmp_path):
     with (tmp_path / "sweep" / "summary.csv").open() as f:
         rows = list(csv.DictReader(f))
     listed = [row["out_dir"] for row in rows]
-    name = "train/obstacles-qlearning-seed0"
+    name = "train/obstacles/qlearning-seed0"
     assert listed == [f"{tmp_path}/sweep/0/{name}", f"{tmp_path}/sweep/1/{name}"]
     gammas = [load_npz(f"{out}/q_table.npz")[0]["agent"]["gamma"] for out in listed]
     assert gammas == [0.5, 0.99]  # both results intact, each job's own

@@ -1,6 +1,6 @@
 """Train one agent in one arena: ``python -m pipeline.stages.train arena=corridor seed=0``.
 
-Writes into ``out_dir`` (default ``runs/train/<arena>-<agent>-seed<seed>``, replaced whole
+Writes into ``out_dir`` (default ``runs/train/<arena>/<agent>-seed<seed>``, replaced whole
 when the run has finished): the agent's model file (``q_table.npz`` of the tabular agent, with
 its discretisation; ``q_net.pt`` of the DQN: see :mod:`pipeline.agents.registry`),
 ``metrics.json``, ``learning_curve.csv``, ``arena.png`` (Fig. 1) and ``trajectories.png``
