@@ -9,6 +9,7 @@ and the study's own, which read ``conf/study.yaml`` for the sweeps of ``conf/stu
 """
 
 import os
+import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -56,7 +57,30 @@ def study_sweep(key: str) -> str:
     values = _study().get(head)
     if not isinstance(values, list) or not values:
         raise ValueError(f"conf/study.yaml: `{head}` must be a non-empty list")
+    if field and not all(isinstance(v, dict) and field in v for v in values):
+        raise ValueError(f"conf/study.yaml: every entry of `{head}` needs a `{field}`")
     return ",".join(str(v[field] if field else v) for v in values)
+
+
+def study_jobs_problem(argv: Sequence[str]) -> str | None:
+    """What keeps ``+study_jobs=<stage>`` on a command line from sweeping, as one line.
+
+    The sweep's values are resolved by Hydra's sweeper before any job starts, where an
+    error in a resolver is a traceback; this checks the lists of ``conf/study.yaml`` that
+    ``conf/study_jobs/<stage>.yaml`` reads first. None if there is no such override or
+    every list is usable.
+    """
+    names = [a.split("=", 1)[1] for a in argv if a.startswith("+study_jobs=")]
+    for name in names:
+        path = CONF_DIR / "study_jobs" / f"{name}.yaml"
+        if not path.is_file():
+            return f"unknown study_jobs={name}: choose one of {known_options('study_jobs')}"
+        for key in re.findall(r"\$\{urf\.study:([\w.]+)\}", path.read_text()):
+            try:
+                study_sweep(key)
+            except ValueError as e:
+                return str(e)
+    return None
 
 
 def unit_floor(seed: int) -> int:

@@ -180,3 +180,18 @@ def test_the_study_sweeps_read_conf_study_yaml(monkeypatch):
         config.study_sweep("seeds")
     with pytest.raises(ValueError, match=r"`units` must have one entry with seed 5"):
         config.unit_floor(5)
+
+
+def test_a_study_sweep_that_conf_study_yaml_cannot_fill_is_one_line_before_hydra(monkeypatch):
+    from pipeline import config
+
+    assert config.study_jobs_problem(["+study_jobs=train", "arena=obstacles"]) is None
+    assert config.study_jobs_problem(["arena=obstacles"]) is None
+    assert "unknown study_jobs=trian: choose one of" in config.study_jobs_problem(
+        ["+study_jobs=trian"]
+    )
+    monkeypatch.setattr(config, "_study", lambda: {**STUDY, "units": [{"floor": 1}]})
+    assert config.study_jobs_problem(["+study_jobs=train"]) is None  # train reads no units
+    assert config.study_jobs_problem(["+study_jobs=verify"]) == (
+        "conf/study.yaml: every entry of `units` needs a `seed`"
+    )

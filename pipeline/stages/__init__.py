@@ -27,7 +27,11 @@ from typing import Any, TypeVar
 from hydra.errors import CompactHydraException
 from omegaconf import DictConfig, OmegaConf
 
-from pipeline.config import config_dirs, malformed_yaml  # also registers the resolvers
+from pipeline.config import (  # also registers the resolvers
+    config_dirs,
+    malformed_yaml,
+    study_jobs_problem,
+)
 from pipeline.io import remove_stale, staging, staging_dir, swap_in
 from pipeline.schema import check_values  # also registers the config schemas with Hydra
 from pipeline.sweep import in_multirun, write_job_failure
@@ -39,10 +43,11 @@ log = logging.getLogger(__name__)
 def cli(main: Callable[[], Any]) -> None:
     """Run a stage's Hydra ``main``; a malformed YAML file in its config tree is one line.
 
-    (Hydra would print the parser's traceback.) The files are parsed first, ~10 ms. Then the
+    (Hydra would print the parser's traceback.) So is a ``+study_jobs=`` sweep that
+    ``conf/study.yaml`` cannot fill. The files are parsed first, ~10 ms. Then the
     MLflow tracker process starts (:func:`may_track`), before Hydra composes the config.
     """
-    problem = malformed_yaml(config_dirs(sys.argv[1:]))
+    problem = malformed_yaml(config_dirs(sys.argv[1:])) or study_jobs_problem(sys.argv[1:])
     if problem:
         sys.exit(f"error: {problem}")
     if may_track(sys.argv[1:]):
