@@ -8,6 +8,7 @@ and the study's own, which read ``conf/study.yaml`` for the sweeps of ``conf/stu
 ``${urf.floor:<seed>}`` (the noise-floor seed of a Hypothesis 2 unit, :func:`unit_floor`).
 """
 
+import json
 import os
 import re
 from collections.abc import Iterable, Sequence
@@ -71,15 +72,13 @@ def study_jobs_problem(argv: Sequence[str]) -> str | None:
     every list is usable.
     """
     names = [a.split("=", 1)[1] for a in argv if a.startswith("+study_jobs=")]
-    for name in names:
-        path = CONF_DIR / "study_jobs" / f"{name}.yaml"
-        if not path.is_file():
-            return f"unknown study_jobs={name}: choose one of {known_options('study_jobs')}"
-        for key in re.findall(r"\$\{urf\.study:([\w.]+)\}", path.read_text()):
-            try:
+    try:
+        for name in names:
+            sweep = json.dumps(load_group("study_jobs", name))  # an unknown name: ValueError
+            for key in re.findall(r"\$\{urf\.study:([\w.]+)\}", sweep):
                 study_sweep(key)
-            except ValueError as e:
-                return str(e)
+    except ValueError as e:
+        return str(e)
     return None
 
 

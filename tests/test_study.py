@@ -187,8 +187,8 @@ def test_a_study_sweep_that_conf_study_yaml_cannot_fill_is_one_line_before_hydra
 
     assert config.study_jobs_problem(["+study_jobs=train", "arena=obstacles"]) is None
     assert config.study_jobs_problem(["arena=obstacles"]) is None
-    assert "unknown study_jobs=trian: choose one of" in config.study_jobs_problem(
-        ["+study_jobs=trian"]
+    assert config.study_jobs_problem(["+study_jobs=trian"]) == (
+        "unknown study_jobs 'trian'; known: extract, retrain, train, verify"
     )
     monkeypatch.setattr(config, "_study", lambda: {**STUDY, "units": [{"floor": 1}]})
     assert config.study_jobs_problem(["+study_jobs=train"]) is None  # train reads no units
