@@ -1,7 +1,7 @@
 # The study end to end: `dvc repro` (what it runs: conf/study.yaml; parameters: conf/).
 # Every stage is a `python -m pipeline.stages.<name>` Hydra app; its params are the conf/
 # files it composes (DVC only watches them; conf/ stays the one source of truth) and its
-# deps the code it runs and the artefacts it reads. Paths: pipeline/study.py. The train,
+# deps the code it runs and the artefacts it reads. Paths: pipeline/core/paths.py. The train,
 # extract, retrain and verify stages are Hydra multiruns over the units of a group (an arena;
 # an arena, agent and skill): conf/study_jobs/<stage>.yaml sweeps the seeds (and agents,
 # rules) of conf/study.yaml, and each job writes its unit's own directory inside the stage's
@@ -22,17 +22,17 @@ stages:
       hydra.sweep.dir=runs/study/train/${item.arena}
     deps:                    # the code of a stage that runs an agent (pipeline/agents: the plugins)
       - pipeline/stages/train.py
-      - pipeline/stages/__init__.py
+      - pipeline/runtime/lifecycle.py
       - pipeline/agents
       - pipeline/arena
       - pipeline/skills          # the agents' skill RF hooks
       - pipeline/mdp
-      - pipeline/parallel.py
-      - pipeline/rewards.py
-      - pipeline/plots.py
-      - pipeline/schema.py
-      - pipeline/config.py
-      - pipeline/io.py
+      - pipeline/core/parallel.py
+      - pipeline/rewards/universal.py
+      - pipeline/arena/figures.py
+      - pipeline/runtime/schema.py
+      - pipeline/core/config.py
+      - pipeline/core/io.py
       - conf/agent               # every agent of the study (a file per agent)
       - conf/study_jobs/train.yaml
     params:
@@ -61,10 +61,10 @@ stages:
       hydra.sweep.dir=runs/study/extract/${item.arena}-${item.agent}-${item.skill}
     deps:
       - pipeline/stages/extract.py
-      - pipeline/stages/skill_inputs.py
-      - pipeline/stages/__init__.py
-      - pipeline/schema.py
-      - pipeline/config.py
+      - pipeline/runtime/skill_inputs.py
+      - pipeline/runtime/lifecycle.py
+      - pipeline/runtime/schema.py
+      - pipeline/core/config.py
       - pipeline/skills
       - pipeline/mdp
       - pipeline/agents
@@ -99,10 +99,10 @@ stages:
       hydra.sweep.dir=runs/study/retrain/${item.arena}-${item.agent}-${item.skill}
     deps:
       - pipeline/stages/retrain.py
-      - pipeline/stages/skill_inputs.py
-      - pipeline/stages/__init__.py
-      - pipeline/schema.py
-      - pipeline/config.py
+      - pipeline/runtime/skill_inputs.py
+      - pipeline/runtime/lifecycle.py
+      - pipeline/runtime/schema.py
+      - pipeline/core/config.py
       - pipeline/skills
       - pipeline/mdp
       - pipeline/agents
@@ -142,10 +142,10 @@ stages:
       hydra.sweep.dir=runs/study/verify/${item.arena}-${item.agent}-${item.skill}
     deps:
       - pipeline/stages/verify.py
-      - pipeline/stages/skill_inputs.py
-      - pipeline/stages/__init__.py
-      - pipeline/schema.py
-      - pipeline/config.py
+      - pipeline/runtime/skill_inputs.py
+      - pipeline/runtime/lifecycle.py
+      - pipeline/runtime/schema.py
+      - pipeline/core/config.py
       - pipeline/skills
       - pipeline/mdp
       - pipeline/agents
@@ -173,10 +173,10 @@ stages:
       out_dir=artifacts/transfer
     deps:
       - pipeline/stages/transfer.py
-      - pipeline/study.py
-      - pipeline/order.py
-      - pipeline/order_report.py   # order.png
-      - pipeline/plots.py
+      - pipeline/core/paths.py
+      - pipeline/transfer/order.py
+      - pipeline/transfer/order_report.py   # order.png
+      - pipeline/arena/figures.py
       - pipeline/agents
       - pipeline/arena
       - pipeline/skills
@@ -196,14 +196,14 @@ stages:
       out_dir=reports
     deps:
       - pipeline/stages/report.py
-      - pipeline/report.py
-      - pipeline/h2_report.py
-      - pipeline/order_report.py   # the order's table
+      - pipeline/report/study.py
+      - pipeline/report/h2.py
+      - pipeline/transfer/order_report.py   # the order's table
       - pipeline/skills/verdict.py
       - pipeline/skills/figures.py
       - pipeline/skills/stats.py
-      - pipeline/study.py
-      - pipeline/plots.py
+      - pipeline/core/paths.py
+      - pipeline/arena/figures.py
       - conf/arena                # Fig. 1 draws the layouts
       - artifacts/train
       - artifacts/extract

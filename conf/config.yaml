@@ -1,7 +1,7 @@
 # urf-pipeline: one universal RF, one learner, many arenas.
 # python -m pipeline.stages.train arena=corridor agent=qlearning seed=0 out_dir=PATH
 defaults:
-  - config_schema          # pipeline/schema.py: types and keys of every group
+  - config_schema          # pipeline/runtime/schema.py: types and keys of every group
   - arena: obstacles
   - agent: qlearning
   - robot: default
@@ -23,9 +23,9 @@ eval:
 hydra:
   callbacks:
     sweep_summary:                # prints and saves summary.md/.csv of a multirun
-      _target_: pipeline.sweep.SweepSummary
+      _target_: pipeline.runtime.sweep.SweepSummary
   run:
-    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.io.staging)
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.io.staging)
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

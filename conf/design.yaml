@@ -4,7 +4,7 @@
 #   python -m pipeline.stages.design family=obstacles suite=heldout layout.count=9
 #   python -m pipeline.stages.design -m family=obstacles suite=heldout     # the search
 defaults:
-  - design_schema            # pipeline/schema.py: types and keys
+  - design_schema            # pipeline/runtime/schema.py: types and keys
   - family: obstacles        # conf/arena_family/<family>.yaml: sets family and layout (its defaults)
   - suite: heldout           # conf/suite/<suite>.yaml: where the trained policy is judged
   - agent: qlearning         # agent=dqn by option; agent.total_steps is the budget

@@ -3,7 +3,7 @@
 # The arena, robot, rf and agent groups say what the Q-table in train_dir must have been
 # trained with; a Q-table of another arena or discretisation is refused.
 defaults:
-  - extract_schema            # pipeline/schema.py: types and keys
+  - extract_schema            # pipeline/runtime/schema.py: types and keys
   - arena: obstacles
   - agent: qlearning
   - robot: default
@@ -26,7 +26,7 @@ figure:
 
 hydra:
   run:
-    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.io.staging)
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.io.staging)
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

@@ -1,7 +1,7 @@
 # The study's report: python -m pipeline.stages.report  ->  reports/index.md + figures
 # Reads what the other stages wrote for the study (conf/study.yaml) under `artifacts`.
 defaults:
-  - study_stage_schema        # pipeline/schema.py: types and keys
+  - study_stage_schema        # pipeline/runtime/schema.py: types and keys
   - study@study            # conf/study.yaml: arenas, agents, skills, seed
   - rf: universal          # K_min, drawn as the light's disc in Fig. 1
   - tracking: local        # the report is logged as an MLflow run of its own
@@ -13,6 +13,6 @@ out_dir: ${urf.out_dir:report}     # dvc.yaml: reports
 
 hydra:
   run:
-    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.io.staging)
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.io.staging)
   job:
     chdir: false

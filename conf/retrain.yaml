@@ -6,7 +6,7 @@
 # discounted return in M' (agent.select_by: return); pi_M is scored by its success in M.
 # Agents with a conf/retrain_agent/<agent>.yaml (dqn) get their budget on M' there.
 defaults:
-  - retrain_schema            # pipeline/schema.py: types and keys
+  - retrain_schema            # pipeline/runtime/schema.py: types and keys
   - arena: obstacles
   - agent: qlearning
   - robot: default
@@ -31,7 +31,7 @@ eval:
 
 hydra:
   run:
-    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.io.staging)
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.io.staging)
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

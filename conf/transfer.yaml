@@ -3,7 +3,7 @@
 # Sources: the policies of the study (conf/study.yaml: arenas x agents x seeds) under
 # artifacts/train. Also writes the partial order over the study's arenas (order.json, order.png).
 defaults:
-  - transfer_schema        # pipeline/schema.py: types and keys
+  - transfer_schema        # pipeline/runtime/schema.py: types and keys
   - study@study            # conf/study.yaml: arenas, agents, seed
   - tracking: local
   - _self_
@@ -17,7 +17,7 @@ eval:                        # the same starts as train's evaluation (conf/confi
   episodes: 200
   seed: 12345
 
-order:                       # A >= B: pi_A in B no worse than pi_B (pipeline/order.py, docs/order.md)
+order:                       # A >= B: pi_A in B no worse than pi_B (pipeline/transfer/order.py, docs/order.md)
   margin: 0.05               # a loss of success up to this still counts as "no worse"
   confidence: 0.9            # two-sided bootstrap CI: its lower bound must be >= -margin
   replicates: 2000           # bootstrap replicates (seeds, then starts, resampled)
@@ -25,7 +25,7 @@ order:                       # A >= B: pi_A in B no worse than pi_B (pipeline/or
 
 hydra:
   run:
-    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.io.staging)
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.io.staging)
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

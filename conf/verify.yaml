@@ -2,7 +2,7 @@
 #   python -m pipeline.stages.verify arena=obstacles skill=near_obstacle seed=0
 # Writes verify.json (the metrics) and verify.md (a table).
 defaults:
-  - verify_schema             # pipeline/schema.py: types and keys
+  - verify_schema             # pipeline/runtime/schema.py: types and keys
   - arena: obstacles
   - agent: qlearning
   - robot: default
@@ -52,7 +52,7 @@ verdict:
 
 hydra:
   run:
-    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.io.staging)
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.io.staging)
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

@@ -18,9 +18,9 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-import pipeline.schema  # noqa: F401  (registers the config schemas)
+import pipeline.runtime.schema  # noqa: F401  (registers the config schemas)
 from pipeline.arena.layout import LayoutError
-from pipeline.config import CONF_DIR
+from pipeline.core.config import CONF_DIR
 
 ARENA_IDS = ["urf/Obstacles-v0", "urf/WallHole-v0", "urf/Corridor-v0", "urf/Open-v0"]
 

@@ -17,10 +17,10 @@ from support import compose_config
 
 from pipeline.agents import registry
 from pipeline.agents.base import Trained, TrainJob
-from pipeline.config import structured
-from pipeline.io import save_json
+from pipeline.core.config import structured
+from pipeline.core.io import save_json
+from pipeline.runtime.lifecycle import extract, retrain, train, verify
 from pipeline.skills.verification import policy_agreement_pair
-from pipeline.stages import extract, retrain, train, verify
 
 ARENA = ["arena=corridor", "arena.copies=8", "tracking=off", "seed=3"]
 

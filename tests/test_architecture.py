@@ -1,35 +1,26 @@
-"""The import graph of ``pipeline/`` (read with ``ast``): no cycle, no import upwards.
+"""The import graph of ``pipeline/`` (read with ``ast``) against the module map.
 
-The layers are those of ``docs/design.md`` ("Layers"), lowest first; a module may import
-from its own layer or a lower one. Imports inside functions count too.
+The map is the table of ``docs/design.md`` ("Module map"): a package per feature, each in
+one layer, lowest first. A module may import from its own layer or a lower one; imports
+inside functions count too. No module sits at the package root but ``__init__`` and
+``__main__``, and the module graph has no cycle.
 """
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "pipeline"
+DESIGN = ROOT.parent / "docs" / "design.md"
 
-LAYERS = [
-    ("pipeline.io", "pipeline.config", "pipeline.study"),
-    ("pipeline.rewards", "pipeline.mdp"),
-    ("pipeline.arena", "pipeline.parallel", "pipeline.tracking", "pipeline.plots"),
-    ("pipeline.skills",),
-    ("pipeline.agents",),
-    (
-        "pipeline.report",
-        "pipeline.h2_report",
-        "pipeline.order",
-        "pipeline.order_report",
-        "pipeline.sweep",
-        "pipeline.bench",
-        "pipeline.schema",
-        "pipeline.scoring",
-        "pipeline.design",
-    ),
-    ("pipeline.stages", "pipeline.order_study", "pipeline"),  # the root registers the envs
-]
+
+def module_map() -> dict[str, int]:
+    """``{package: layer}`` from the module map's table in docs/design.md."""
+    section = DESIGN.read_text().split("## Module map", 1)[1].split("\n## ", 1)[0]
+    rows = re.findall(r"^\| (\d+) \| `(pipeline\.\w+)` \|", section, flags=re.M)
+    return {package: int(layer) for layer, package in rows}
 
 
 def module_name(path: Path) -> str:
@@ -39,6 +30,11 @@ def module_name(path: Path) -> str:
 
 def modules() -> dict[str, Path]:
     return {module_name(p): p for p in sorted(ROOT.rglob("*.py"))}
+
+
+def package(module: str) -> str:
+    """``pipeline.<feature>`` of a module (the root itself for ``pipeline``/``__main__``)."""
+    return ".".join(module.split(".")[:2]) if module.count(".") else module
 
 
 def imports(path: Path, known: set[str]) -> set[str]:
@@ -55,35 +51,59 @@ def imports(path: Path, known: set[str]) -> set[str]:
     return found
 
 
-def layer(module: str) -> int:
-    best = max(
-        (len(prefix), i)
-        for i, prefixes in enumerate(LAYERS)
-        for prefix in prefixes
-        if module == prefix or module.startswith(prefix + ".")
-    )
-    return best[1]
-
-
 def graph() -> dict[str, set[str]]:
     mods = modules()
     known = set(mods)
     return {m: imports(p, known) - {m} for m, p in mods.items()}
 
 
-def test_every_module_has_a_layer():
-    for module in modules():
-        layer(module)  # max() of an empty sequence fails
+def test_the_root_holds_only_init_and_main():
+    loose = sorted(
+        p.name for p in ROOT.glob("*.py") if p.name not in {"__init__.py", "__main__.py"}
+    )
+    assert not loose, f"modules at the package root: {loose}"
 
 
-def test_no_module_imports_from_a_higher_layer():
+def test_every_package_is_in_the_module_map_and_every_entry_exists():
+    packages = {p.parent.name for p in ROOT.glob("*/__init__.py")}
+    mapped = {name.split(".")[1] for name in module_map()}
+    assert packages == mapped, (
+        f"only on disk: {packages - mapped}, only in the map: {mapped - packages}"
+    )
+
+
+def test_no_package_imports_from_a_higher_layer():
+    layers = module_map()
     upward = [
-        f"{m} (layer {layer(m) + 1}) imports {d} (layer {layer(d) + 1})"
+        f"{m} (layer {layers[package(m)]}) imports {d} (layer {layers[package(d)]})"
         for m, deps in graph().items()
+        if package(m) in layers
         for d in sorted(deps)
-        if layer(d) > layer(m) and m != "pipeline"
+        if package(d) in layers and layers[package(d)] > layers[package(m)]
     ]
     assert not upward, "\n".join(upward)
+
+
+def test_agents_know_nothing_of_the_skill_experiment():
+    leaks = [
+        f"{m} imports {d}"
+        for m, deps in graph().items()
+        if package(m) == "pipeline.agents"
+        for d in sorted(deps)
+        if package(d) == "pipeline.skills"
+    ]
+    assert not leaks, "\n".join(leaks)
+
+
+def test_no_stage_imports_another_stage():
+    crossing = [
+        f"{m} imports {d}"
+        for m, deps in graph().items()
+        if m.startswith("pipeline.stages.")
+        for d in sorted(deps)
+        if d.startswith("pipeline.stages.")
+    ]
+    assert not crossing, "\n".join(crossing)
 
 
 def find_cycle(edges: dict[str, set[str]]) -> list[str] | None:
@@ -126,12 +146,3 @@ def test_the_import_graph_has_no_cycle():
 )
 def test_find_cycle_on_hand_made_graphs(edges, cycle):
     assert find_cycle(edges) == cycle
-
-
-def test_the_layers_are_those_of_the_design_doc():
-    text = (ROOT.parent / "docs" / "design.md").read_text()
-    section = text.split("## Layers", 1)[1].split("\n## ", 1)[0]
-    for prefixes in LAYERS:
-        for prefix in prefixes:
-            if prefix != "pipeline":
-                assert f"`{prefix}`" in section, prefix

@@ -9,10 +9,10 @@ from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 from support import run_module
 
-from pipeline.arena.family import load_family, param_space
 from pipeline.arena.layout import parse_layout
-from pipeline.design import load_study, suggest_layout
-from pipeline.io import load_json
+from pipeline.core.io import load_json
+from pipeline.design.family import load_family, param_space
+from pipeline.design.search import load_study, suggest_layout
 from pipeline.stages.design import OBJECTIVE, UNUSABLE
 from pipeline.stages.design_report import trial_dirs
 

@@ -17,7 +17,7 @@ import pytest
 import yaml
 from support import compose_config, mlflow_servers
 
-from pipeline.config import CONF_DIR
+from pipeline.core.config import CONF_DIR
 from pipeline.tracking import check_tracking
 
 DOCKER = CONF_DIR.parent / "docker"

@@ -10,7 +10,7 @@ from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.loop import grad_step
 from pipeline.agents.dqn.loss import dqn_loss
 from pipeline.agents.dqn.parts import make_learner
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 CASES = [  # (double_dqn, loss_function, n_steps)
     (True, "smooth_l1", 3),  # the default

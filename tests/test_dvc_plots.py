@@ -20,8 +20,8 @@ import matplotlib.pyplot as plt
 import pytest
 import yaml
 
-from pipeline.config import CONF_DIR
-from pipeline.study import train_dir
+from pipeline.core.config import CONF_DIR
+from pipeline.core.paths import train_dir
 
 REPO = CONF_DIR.parent
 PLOTS_DIR = REPO / ".dvc/plots"

@@ -13,7 +13,7 @@ import pytest
 import yaml
 from support import Chromium, mlflow_servers
 
-from pipeline.config import CONF_DIR
+from pipeline.core.config import CONF_DIR
 from pipeline.mdp.rules import RULE_NAMES as RULES
 
 REPO = CONF_DIR.parent

@@ -8,17 +8,17 @@ import pytest
 import yaml
 from support import compose_config, run_module
 
-from pipeline.arena.family import (
+from pipeline.arena.layout import Cylinder, LayoutError, Wall, load_layout, validate_layout
+from pipeline.core.config import container, known_options
+from pipeline.design.family import (
     load_family,
     param_space,
     resolve_params,
     sample_layout,
     write_arena,
 )
-from pipeline.arena.layout import Cylinder, LayoutError, Wall, load_layout, validate_layout
-from pipeline.arena.reach import unreachable
-from pipeline.arena.suite import draw_params
-from pipeline.config import container, known_options
+from pipeline.design.reach import unreachable
+from pipeline.design.suite import draw_params
 
 REPO = Path(__file__).resolve().parents[1]
 FAMILIES = ["obstacles", "wall_hole", "corridor", "obstacles_wall"]
@@ -188,7 +188,7 @@ def test_an_arena_file_must_be_named_after_its_layout(tmp_path):
 
 
 def cli(*args, cwd):
-    return run_module("pipeline.arena.family", *args, cwd=cwd, timeout=120)
+    return run_module("pipeline.design.family", *args, cwd=cwd, timeout=120)
 
 
 def test_the_command_line_samples_writes_and_draws(tmp_path):

@@ -23,14 +23,14 @@ import torch
 from mlflow.tracking import MlflowClient
 from support import TINY_DQN, TRAIN_OUTPUTS
 
-from pipeline.io import STAGE_RECORD, load_npz
-from pipeline.stages import checkpoint_dir
+from pipeline.core.io import STAGE_RECORD, load_npz
+from pipeline.runtime.lifecycle import checkpoint_dir
 
 pytestmark = [pytest.mark.slow, pytest.mark.faults]
 
 REPO = Path(__file__).resolve().parents[1]
 EXPERIMENT = "faults"
-TAGGED = re.compile(r"\.(tmp|old)-\w+-\d+")  # pipeline.io's temporary names
+TAGGED = re.compile(r"\.(tmp|old)-\w+-\d+")  # pipeline.core.io's temporary names
 TABULAR = [
     "arena=open",
     "agent.total_steps=4000",

@@ -1,6 +1,6 @@
 """Each stage run's MLflow description: one line of what it found."""
 
-from pipeline.stages.headlines import headline
+from pipeline.report.headlines import headline
 from pipeline.tracking.logger import _finite
 
 

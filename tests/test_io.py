@@ -13,8 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-import pipeline.io
-from pipeline.io import (
+import pipeline.core.io
+from pipeline.core.io import (
     STAGE_RECORD,
     atomic_path,
     load_json,
@@ -115,7 +115,7 @@ def test_a_temporary_file_carries_the_writers_host_and_pid(tmp_path):
 @pytest.mark.parametrize("exchange", [True, False], ids=["renameat2", "two-renames"])
 def test_swap_in_replaces_the_whole_directory(tmp_path, monkeypatch, exchange):
     if not exchange:
-        monkeypatch.setattr(pipeline.io, "_exchange", lambda a, b: False)
+        monkeypatch.setattr(pipeline.core.io, "_exchange", lambda a, b: False)
     out = tmp_path / "run"
     stage_output(out, {"metrics.json": "old", "figure.png": "old"})
     with staging(out) as tmp:

@@ -8,7 +8,7 @@ from geometry_oracle import cast
 
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.layout import LayoutError, load_layout, parse_layout, validate_layout
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 SHIPPED = ["obstacles", "wall_hole", "corridor", "open", "designed-heldout"]
 SHIPPED += [  # the family samples that docs/order.md orders with the paper arenas

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from support import compose_config
 
-from pipeline.order import OrderSettings, closure, hasse_edges, levels, partial_order
+from pipeline.transfer.order import OrderSettings, closure, hasse_edges, levels, partial_order
 
 STARTS, SEEDS = 200, 3
 SETTINGS = OrderSettings(margin=0.05, confidence=0.9, replicates=500, seed=0)
@@ -148,8 +148,8 @@ TINY_STUDY = ["study.arenas=[obstacles,corridor]", "study.agents=[qlearning]", "
 @pytest.fixture(scope="module")
 def tiny_study(tmp_path_factory):
     """Tiny Q-tables of two arenas x two seeds (train's own artefacts), then the transfer."""
-    from pipeline.stages import train, transfer
-    from pipeline.study import train_dir
+    from pipeline.core.paths import train_dir
+    from pipeline.runtime.lifecycle import train, transfer
 
     root = tmp_path_factory.mktemp("artifacts")
     for arena in ("obstacles", "corridor"):
@@ -170,7 +170,7 @@ def tiny_study(tmp_path_factory):
 
 
 def test_the_transfer_stage_writes_every_seeds_starts_and_the_order(tiny_study):
-    from pipeline.io import load_npz
+    from pipeline.core.io import load_npz
 
     out, matrix = tiny_study
     for name in ("transfer.json", "transfer_starts.npz", "order.json", "order.png"):
@@ -207,8 +207,8 @@ def test_bad_order_settings_are_refused_in_one_line_before_any_policy_is_read(tm
 
 
 def test_the_figure_fits_the_report_page_and_labels_every_edge(tmp_path):
-    from pipeline.io import save_figure
-    from pipeline.order_report import order_figure
+    from pipeline.core.io import save_figure
+    from pipeline.transfer.order_report import order_figure
 
     order = partial_order(CHAIN, SETTINGS)
     fig = order_figure({"qlearning": order, "dqn": order})
@@ -232,8 +232,8 @@ def wide_study() -> dict:
 def test_a_wide_order_is_drawn_with_every_box_apart_and_fits_the_page(tmp_path):
     from matplotlib.text import Annotation
 
-    from pipeline.io import save_figure
-    from pipeline.order_report import order_figure
+    from pipeline.core.io import save_figure
+    from pipeline.transfer.order_report import order_figure
 
     order = partial_order(wide_study(), SETTINGS)
     assert len(order.hasse) == 7 and len(order.incomparable) == 21
@@ -255,7 +255,7 @@ def test_a_wide_order_is_drawn_with_every_box_apart_and_fits_the_page(tmp_path):
 
 
 def test_the_reports_table_reads_each_pair_in_plain_words():
-    from pipeline.order_report import order_table
+    from pipeline.transfer.order_report import order_table
 
     near = rates({"X": {"X": 1.0, "Y": [0.99, 0.99, 0.87]}, "Y": {"X": 0.0, "Y": 1.0}})
     text = order_table(

@@ -1,11 +1,11 @@
-"""``python -m pipeline.order_study``: trains only the missing policies, then orders every arena."""
+"""``python -m pipeline.transfer``: trains only the missing policies, then orders every arena."""
 
 import json
 
 import pytest
 
-from pipeline.order_study import main, missing, parser, plan
-from pipeline.study import train_dir
+from pipeline.core.paths import train_dir
+from pipeline.transfer import main, missing, parser, plan
 
 ARENAS = "open,sample-corridor-2"  # the two quickest arenas to train in
 

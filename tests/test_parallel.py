@@ -14,7 +14,7 @@ from pipeline.agents.tabular.ray_pool import RayPool
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import evaluate
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 pytestmark = pytest.mark.slow
 
@@ -73,7 +73,7 @@ def test_a_killed_worker_is_restarted_and_the_budget_is_kept(caplog):
     killer = threading.Thread(target=kill_soon)
     killer.start()
     try:
-        with caplog.at_level(logging.WARNING, logger="pipeline.parallel"):
+        with caplog.at_level(logging.WARNING, logger="pipeline.core.parallel"):
             result = learn(pool, DISC, 3, agent(total_steps=48000), Selector(None, DISC, []), 20)
     finally:
         killer.join()

@@ -11,7 +11,7 @@ from support import config_group
 from pipeline.agents.tabular import QLearningConfig, Selector, learn
 from pipeline.agents.tabular.ray_pool import RayPool
 from pipeline.arena.discretise import Discretiser
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 pytestmark = pytest.mark.slow
 

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from pipeline.arena.layout import load_layout
-from pipeline.config import known_options, load_group
-from pipeline.io import save_figure
+from pipeline.core.config import known_options, load_group
+from pipeline.core.io import save_figure
 from pipeline.mdp.rules import RULE_NAMES
-from pipeline.report import (
+from pipeline.report.study import (
     agreement_figure,
     agreement_rows,
     arenas_figure,

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from pipeline.rewards import UniversalRF, episode_outcome, universal_rf
+from pipeline.rewards.universal import UniversalRF, episode_outcome, universal_rf
 
 
 def test_universal_rf_is_eq1():

@@ -8,7 +8,7 @@ from pipeline.agents.tabular import QLearningConfig, greedy_policy, train_qlearn
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import evaluate
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 DISC = Discretiser((0.5, 1.0, 2.0, 3.0), 8, 0.3, 9)
 

@@ -6,7 +6,7 @@ import pytest
 from pipeline.agents.tabular import greedy_policy
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 from pipeline.mdp.rules import EXIT_VALUE, PAPER, RULE_NAMES, RULES
 from pipeline.skills import RecordingBatch, Skill, SkillEnv, SkillRF, skill_states
 from pipeline.skills.experience import behaviour_policy, record_rollouts

@@ -9,8 +9,8 @@ import pytest
 from omegaconf import open_dict
 from support import TINY_DQN, compose_config
 
-from pipeline.io import load_npz
-from pipeline.stages import extract, retrain, train, verify
+from pipeline.core.io import load_npz
+from pipeline.runtime.lifecycle import extract, retrain, train, verify
 
 TINY_AGENT = [
     "agent.total_steps=4000",
@@ -374,7 +374,7 @@ def test_every_stage_config_has_a_schema(stage):
 
 @pytest.mark.parametrize("stage", STAGES)
 def test_keys_no_schema_declares_are_refused_however_added(stage):
-    from pipeline.schema import check_values
+    from pipeline.runtime.schema import check_values
 
     check_values(config(stage))  # the shipped configs declare every key they have
     with pytest.raises(ValueError, match="^eval.episodez: no such key"):

@@ -1,4 +1,4 @@
-"""The study's wiring: stage configs, ``pipeline.study`` and ``dvc.yaml`` name the same paths.
+"""The study's wiring: stage configs, ``pipeline.core.paths`` and ``dvc.yaml`` name the same paths.
 
 A stage run by hand reads the study's artefacts by default but writes under ``runs/``: only
 ``dvc.yaml`` writes the study's artefacts, and it names every ``out_dir``.
@@ -12,8 +12,8 @@ import pytest
 import yaml
 from support import compose_config
 
-from pipeline.config import CONF_DIR
-from pipeline.study import (
+from pipeline.core.config import CONF_DIR
+from pipeline.core.paths import (
     ARTIFACTS,
     RUNS,
     extract_dir,
@@ -167,7 +167,7 @@ def test_the_smoke_experiment_shrinks_every_stage_and_keeps_its_own_settings(nam
 
 
 def test_the_study_sweeps_read_conf_study_yaml(monkeypatch):
-    from pipeline import config
+    from pipeline.core import config
 
     assert config.study_sweep("seeds") == ",".join(map(str, STUDY["seeds"]))
     assert config.study_sweep("agents") == ",".join(STUDY["agents"])
@@ -183,7 +183,7 @@ def test_the_study_sweeps_read_conf_study_yaml(monkeypatch):
 
 
 def test_a_study_sweep_that_conf_study_yaml_cannot_fill_is_one_line_before_hydra(monkeypatch):
-    from pipeline import config
+    from pipeline.core import config
 
     assert config.study_jobs_problem(["+study_jobs=train", "arena=obstacles"]) is None
     assert config.study_jobs_problem(["arena=obstacles"]) is None

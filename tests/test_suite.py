@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from support import compose_config, run_module
 
-from pipeline.arena.family import load_family, resolve_params
-from pipeline.arena.suite import build_suite, load_suite, suite_score
-from pipeline.config import load_group
-from pipeline.scoring import combine_seeds, score_train_dir
+from pipeline.core.config import load_group
+from pipeline.design.family import load_family, resolve_params
+from pipeline.design.scoring import combine_seeds, score_train_dir
+from pipeline.design.suite import build_suite, load_suite, suite_score
 
 TINY = {
     "name": "tiny",
@@ -124,7 +124,7 @@ def test_a_trained_policy_scores_in_0_1_and_the_same_twice(tmp_path):
     assert 0.0 <= score.lo <= score.mean <= score.hi <= 1.0
     with pytest.raises(FileNotFoundError, match="run the train stage with agent=dqn"):
         score_train_dir(tmp_path / "seed0", suite, agent="dqn")
-    proc = run_module("pipeline.scoring", "smoke", "seed0", "seed1", cwd=tmp_path)
+    proc = run_module("pipeline.design.scoring", "smoke", "seed0", "seed1", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     lines = [line for line in proc.stdout.splitlines() if "argv[0]" not in line]  # PyBullet's
     assert [line.split(":")[0] for line in lines[:2]] == ["seed0", "seed1"]
@@ -133,7 +133,7 @@ def test_a_trained_policy_scores_in_0_1_and_the_same_twice(tmp_path):
         r"\(95% CI\)",
         lines[2],
     )
-    missing = run_module("pipeline.scoring", "smoke", "nowhere", cwd=tmp_path)
+    missing = run_module("pipeline.design.scoring", "smoke", "nowhere", cwd=tmp_path)
     assert missing.returncode == 1 and missing.stderr.splitlines()[-1].startswith(
         "error: artefact nowhere"
     )

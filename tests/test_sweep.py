@@ -7,7 +7,7 @@ import sys
 import pytest
 from mlflow.tracking import MlflowClient
 
-from pipeline.io import load_npz
+from pipeline.core.io import load_npz
 
 pytestmark = pytest.mark.slow
 

@@ -15,7 +15,7 @@ import pytest
 from omegaconf import OmegaConf
 from support import compose_config, free_port, mlflow_servers
 
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 from pipeline.tracking import (
     CONFIG_ARTIFACT,
     MAX_PARAM_VAL_LENGTH,
@@ -254,7 +254,7 @@ def test_a_job_killed_by_sigkill_has_its_run_ended_killed_by_its_tracker(tmp_pat
     ],
 )
 def test_a_stage_starts_its_tracker_first_thing_unless_it_cannot_track(args, prestarts):
-    from pipeline.stages import may_track
+    from pipeline.runtime.lifecycle import may_track
 
     assert may_track(args) is prestarts
 

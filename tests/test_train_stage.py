@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from support import TINY_DQN, check_train_outputs, compose_config, run_module
 
-from pipeline.io import STAGE_RECORD, load_npz
+from pipeline.core.io import STAGE_RECORD, load_npz
 from pipeline.stages.train import run
 
 REPO = Path(__file__).resolve().parents[1]
@@ -168,7 +168,7 @@ def test_values_no_stage_can_use_end_it_with_one_line_before_any_work(
     override, message, tmp_path, capsys
 ):
     """run_or_exit checks the values before the stage (and its MLflow run) starts."""
-    from pipeline.stages import run_or_exit
+    from pipeline.runtime.lifecycle import run_or_exit
 
     started = []
     with pytest.raises(SystemExit) as ended:

@@ -2,7 +2,7 @@
 # Observation: the 11 raw sensor values scaled to about [-1, 1] (ObsTransform in
 # pipeline/arena/torchrl_env.py); actions: the robot's 3 discrete actions.
 defaults:
-  - /agent_dqn_schema@_here_             # pipeline/schema.py
+  - /agent_dqn_schema@_here_             # pipeline/runtime/schema.py
   - _self_
 
 name: dqn

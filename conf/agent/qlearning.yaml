@@ -1,6 +1,6 @@
 # Tabular Q-learning (the paper's algorithm), the same settings in every arena.
 defaults:
-  - /agent_qlearning_schema@_here_       # pipeline/schema.py
+  - /agent_qlearning_schema@_here_       # pipeline/runtime/schema.py
   - _self_
 
 name: qlearning

@@ -1,5 +1,5 @@
 # Sampled: family corridor, seed 2, params {'width': 1.0, 'length': 1.2, 'funnel_angle': 20.0}
-# (python -m pipeline.arena.family)
+# (python -m pipeline.design.family)
 name: sample-corridor-2
 copies: 64
 boundary:

@@ -1,5 +1,5 @@
 # Sampled: family obstacles, seed 3, params {'count': 10, 'radius': 0.2, 'spacing': 0.9, 'jitter': 0.05}
-# (python -m pipeline.arena.family)
+# (python -m pipeline.design.family)
 name: sample-obstacles-3
 copies: 64
 boundary:

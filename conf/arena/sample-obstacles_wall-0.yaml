@@ -1,5 +1,5 @@
 # Sampled: family obstacles_wall, seed 0, params {'count': 4, 'radius': 0.2, 'spacing': 1.1, 'jitter': 0.05, 'wall_y': 2.7, 'hole_width': 0.5, 'hole_offset': 0.0, 'light_offset': 1.2}
-# (python -m pipeline.arena.family)
+# (python -m pipeline.design.family)
 name: sample-obstacles_wall-0
 copies: 64
 boundary:

@@ -1,5 +1,5 @@
 # Sampled: family wall_hole, seed 1, params {'wall_y': 2.4, 'hole_width': 0.5, 'hole_offset': 0.95, 'light_offset': -1.95}
-# (python -m pipeline.arena.family)
+# (python -m pipeline.design.family)
 name: sample-wall_hole-1
 copies: 64
 boundary:

@@ -1,18 +1,18 @@
 # Round obstacles on a staggered lattice between the start band and the light: the family
 # of the paper's Fig. 1a (conf/arena/obstacles.yaml). At the defaults the lattice has the
 # paper arena's seven sites (rows 0.77 m apart instead of 0.8 / 0.7), each moved by at
-# most `jitter`. python -m pipeline.arena.family params obstacles lists the ranges.
+# most `jitter`. python -m pipeline.design.family params obstacles lists the ranges.
 # Units: metres. The boundary, start region and light are the paper arena's; k_max = 6 m
 # exceeds the light's distance to the farthest corner (checked for every sample).
 name: obstacles
-generator: obstacles          # pipeline/arena/generators.py
+generator: obstacles          # pipeline/design/generators.py
 copies: 64
 boundary: [0.0, 0.0, 4.0, 4.0]
 start:
   x: [0.4, 3.6]
   y: [0.3, 0.8]
   yaw: [-3.14159, 3.14159]
-resolution: 0.02              # cell side of the reachability check (pipeline/arena/reach.py)
+resolution: 0.02              # cell side of the reachability check (pipeline/design/reach.py)
 fixed:                        # settings of the generator that no sweep changes
   light: [2.0, 3.5]
   field_x: [0.6, 3.4]         # lattice sites lie in this box ...

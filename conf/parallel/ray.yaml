@@ -1,5 +1,5 @@
 # W Ray arena workers per job, each with its own PyBullet client of K copies; the job's
-# learner merges their transitions into one Q-table (see pipeline/parallel.py).
+# learner merges their transitions into one Q-table (see pipeline/core/parallel.py).
 defaults:
   - single
   - _self_

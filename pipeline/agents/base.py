@@ -8,7 +8,7 @@ builds the skill RF R' from its Q-values and compares itself with another policy
 models come back through :meth:`Agent.load`.
 
 The agent's config is its structured-config dataclass (:attr:`Agent.schema`, registered
-with Hydra as ``agent/<name>_schema``); :func:`pipeline.config.structured` validates a
+with Hydra as ``agent/<name>_schema``); :func:`pipeline.core.config.structured` validates a
 mapping against it.
 """
 

@@ -1,6 +1,6 @@
 """What every agent's config has: name, budget, discount, learning curve, policy selection.
 
-Imports nothing heavy: the config dataclasses are Hydra's schemas too (``pipeline.schema``).
+Imports nothing heavy: the config dataclasses are Hydra's schemas too (``pipeline.runtime.schema``).
 """
 
 from collections.abc import Mapping
@@ -9,7 +9,7 @@ from typing import Any
 
 from omegaconf import MISSING
 
-from pipeline.config import structured
+from pipeline.core.config import structured
 
 
 def require(ok: bool, key: str, what: str, value: Any) -> None:

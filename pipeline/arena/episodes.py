@@ -13,8 +13,8 @@ import numpy as np
 from pipeline.arena.core import BatchedArena
 from pipeline.arena.layout import Layout, LayoutError, load_layout, validate_layout
 from pipeline.arena.robot import RobotSpec
-from pipeline.config import load_group
-from pipeline.rewards import UniversalRF, episode_outcome
+from pipeline.core.config import load_group
+from pipeline.rewards.universal import UniversalRF, episode_outcome
 
 
 @dataclass(frozen=True)

@@ -7,8 +7,8 @@ import numpy as np
 from gymnasium import spaces
 
 from pipeline.arena.episodes import make_arena_batch
+from pipeline.arena.figures import arena_figure, plt
 from pipeline.arena.layout import Layout
-from pipeline.plots import arena_figure, plt
 
 
 class ArenaEnv(gym.Env):

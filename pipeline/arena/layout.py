@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 
 class LayoutError(ValueError):

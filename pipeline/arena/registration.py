@@ -2,7 +2,7 @@
 
 import gymnasium as gym
 
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 #: Gymnasium id -> arena layout name (a YAML file under ``conf/arena/``).
 ENV_IDS: dict[str, str] = {

@@ -10,7 +10,7 @@
 import argparse
 
 from pipeline.bench import scale, sim
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 
 def _ints(parser: argparse.ArgumentParser, flag: str, text: str) -> list[int]:

@@ -33,7 +33,7 @@ from pipeline.agents.dqn.loop import (
 from pipeline.agents.dqn.parts import make_learner
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.torchrl_env import ArenaTorchEnv
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 
 def _source(workers: int, specs: dict[str, Any], cfg: DQNConfig, learner: Any) -> Any:

@@ -17,7 +17,7 @@ from pipeline.agents.tabular import Collector, LocalPool, QLearningConfig, Selec
 from pipeline.agents.tabular.ray_pool import RayPool
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 
 def _time(pool: object, disc: Discretiser, steps: int, round_ticks: int) -> float:

@@ -18,7 +18,7 @@ from pipeline.agents.tabular import QLearningConfig, train_qlearning
 from pipeline.arena.core import CULL_MIN_ROBOTS
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 
 @dataclass

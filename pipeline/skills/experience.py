@@ -49,7 +49,7 @@ class Experience:
         return len(self.s)
 
     def arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
-        """The fields as a dict of arrays (for :func:`pipeline.io.save_npz`)."""
+        """The fields as a dict of arrays (for :func:`pipeline.core.io.save_npz`)."""
         return {prefix + f.name: getattr(self, f.name) for f in fields(self)}
 
     @classmethod

@@ -5,8 +5,8 @@ from typing import Any
 
 import numpy as np
 
+from pipeline.arena.figures import MAX_WIDTH_IN, draw_layout, plt
 from pipeline.arena.layout import Layout
-from pipeline.plots import MAX_WIDTH_IN, draw_layout, plt
 
 #: Panel titles of the exit rules.
 RULE_TITLES = {

@@ -26,16 +26,16 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from pipeline.arena.family import arena_spec, load_family, resolve_params, sample_layout
 from pipeline.arena.layout import Layout, LayoutError
-from pipeline.arena.suite import Suite, build_suite
-from pipeline.config import container
-from pipeline.io import load_json, save_json
-from pipeline.schema import ArenaSchema
-from pipeline.scoring import score_train_dir, success_rate
-from pipeline.stages import checkpoint_dir, cli, run_or_exit, tracked_stage
+from pipeline.core.config import container
+from pipeline.core.io import load_json, save_json
+from pipeline.design.family import arena_spec, load_family, resolve_params, sample_layout
+from pipeline.design.scoring import score_train_dir, success_rate
+from pipeline.design.suite import Suite, build_suite
+from pipeline.runtime.lifecycle import checkpoint_dir, cli, run_or_exit, tracked_stage
+from pipeline.runtime.schema import ArenaSchema
+from pipeline.runtime.sweep import in_multirun
 from pipeline.stages.train import build, train_and_write
-from pipeline.sweep import in_multirun
 
 log = logging.getLogger(__name__)
 
@@ -96,7 +96,7 @@ def train_and_score(
 
 def design_job(cfg: DictConfig, layout: Layout, params: dict[str, float], suite: Suite) -> float:
     """Train and score in ``layout``; write its arena file and metrics into ``out_dir``."""
-    from pipeline.arena.family import write_arena
+    from pipeline.design.family import write_arena
 
     out = Path(cfg.out_dir)
     metrics, _ = train_and_score(cfg, suite)

@@ -24,13 +24,13 @@ import yaml
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from pipeline.arena.family import load_family, write_arena
+from pipeline.arena.figures import importance_figure, optimisation_history_figure
 from pipeline.arena.layout import parse_layout
-from pipeline.arena.suite import build_suite
-from pipeline.config import container, load_group
-from pipeline.io import load_json, save_figure, save_json, save_text
-from pipeline.plots import importance_figure, optimisation_history_figure
-from pipeline.scoring import combine_seeds
+from pipeline.core.config import container, load_group
+from pipeline.core.io import load_json, save_figure, save_json, save_text
+from pipeline.design.family import load_family, write_arena
+from pipeline.design.scoring import combine_seeds
+from pipeline.design.suite import build_suite
 from pipeline.stages.design import OBJECTIVE, candidate_name, short, train_and_score, with_arena
 
 log = logging.getLogger(__name__)
@@ -89,7 +89,7 @@ def study_plots(sweep_dir: Path, storage_url: str, study_name: str) -> dict[str,
     """``history.png``, ``importance.png`` and ``importance.json`` of the study; importances."""
     import optuna
 
-    from pipeline.design import load_study
+    from pipeline.design.search import load_study
 
     study = load_study(storage_url, study_name)
     values = [t.value if t.state.name == "COMPLETE" else None for t in study.trials]

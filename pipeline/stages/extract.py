@@ -21,13 +21,13 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig
 
-from pipeline.io import save_figure, save_json, save_npz
+from pipeline.core.io import save_figure, save_json, save_npz
 from pipeline.mdp.rules import RULES
+from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.skill_inputs import arena_batch, load_pi_m, parts
 from pipeline.skills.experience import Experience, behaviour_policy, record_rollouts
 from pipeline.skills.figures import skill_rf_figure
 from pipeline.skills.rf import ExitRF
-from pipeline.stages import cli, run_or_exit, tracked_stage
-from pipeline.stages.skill_inputs import arena_batch, load_pi_m, parts
 
 log = logging.getLogger(__name__)
 

@@ -20,8 +20,11 @@ import hydra
 from omegaconf import DictConfig
 
 from pipeline.arena.layout import load_layout
-from pipeline.config import CONF_DIR, container, load_group
-from pipeline.h2_report import (
+from pipeline.core.config import CONF_DIR, container, load_group
+from pipeline.core.io import atomic_path, save_csv, save_figure, save_json, save_text
+from pipeline.core.paths import extract_dir, train_dir, transfer_dir, verify_dir
+from pipeline.mdp.rules import RULE_NAMES
+from pipeline.report.h2 import (
     FLOOR,
     exit_points,
     exit_reading,
@@ -32,10 +35,7 @@ from pipeline.h2_report import (
     summary_keys,
     verdict_table,
 )
-from pipeline.io import atomic_path, save_csv, save_figure, save_json, save_text
-from pipeline.mdp.rules import RULE_NAMES
-from pipeline.order_report import order_table
-from pipeline.report import (
+from pipeline.report.study import (
     AGREEMENT_BARS,
     agreement_figure,
     agreement_rows,
@@ -50,17 +50,17 @@ from pipeline.report import (
     skill_rf_grid,
     transfer_table,
 )
+from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
 from pipeline.skills.figures import exit_figure, loss_figure
 from pipeline.skills.verdict import Thresholds
-from pipeline.stages import cli, run_or_exit, tracked_stage
-from pipeline.study import extract_dir, train_dir, transfer_dir, verify_dir
 from pipeline.tracking import git_commit, run_link, stage_runs
+from pipeline.transfer.order_report import order_table
 
 log = logging.getLogger(__name__)
 
 #: Columns of the Hypothesis 1 table (train stage ``metrics.json`` keys).
 H1_COLUMNS = ("eval/success_rate", "eval/mean_steps", "train/steps", "train/wall_s")
-#: Columns of the Hypothesis 2 table (see :data:`pipeline.report.AGREEMENT_BARS`).
+#: Columns of the Hypothesis 2 table (see :data:`pipeline.report.study.AGREEMENT_BARS`).
 H2_COLUMNS = ("arena", "agent", "skill", "rule", *AGREEMENT_BARS, "pi_m_success")
 H2_LABELS = {
     **{column: label for column, (label, _) in AGREEMENT_BARS.items()},

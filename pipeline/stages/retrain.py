@@ -20,12 +20,12 @@ from omegaconf import DictConfig
 
 from pipeline.agents.base import Trained, TrainJob
 from pipeline.arena.evaluate import evaluate
-from pipeline.config import container
-from pipeline.io import save_csv, save_json
+from pipeline.core.config import container
+from pipeline.core.io import save_csv, save_json
 from pipeline.mdp.rules import ExitRule, exit_rule
+from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.skill_inputs import Parts, arena_batch, load_skill_rf, parts
 from pipeline.skills.env import SkillEnv
-from pipeline.stages import cli, run_or_exit, tracked_stage
-from pipeline.stages.skill_inputs import Parts, arena_batch, load_skill_rf, parts
 
 log = logging.getLogger(__name__)
 

@@ -20,11 +20,11 @@ from pipeline.agents import registry
 from pipeline.agents.base import Agent, Trained, TrainJob
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.evaluate import Evaluation, evaluate
-from pipeline.config import container
-from pipeline.io import save_csv, save_figure, save_json
-from pipeline.plots import arena_figure, learning_curve_figure, trajectories_figure
-from pipeline.stages import checkpoint_dir, cli, run_or_exit, tracked_stage
-from pipeline.sweep import write_job_summary
+from pipeline.arena.figures import arena_figure, learning_curve_figure, trajectories_figure
+from pipeline.core.config import container
+from pipeline.core.io import save_csv, save_figure, save_json
+from pipeline.runtime.lifecycle import checkpoint_dir, cli, run_or_exit, tracked_stage
+from pipeline.runtime.sweep import write_job_summary
 
 log = logging.getLogger(__name__)
 
@@ -149,8 +149,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
     """One training job: validate everything first, then train inside an MLflow run.
 
     The run writes into a staging directory that replaces ``out_dir`` when it has finished
-    (:func:`~pipeline.stages.tracked_stage`); checkpoints go to
-    :func:`~pipeline.stages.checkpoint_dir`, where ``resume=true`` finds them.
+    (:func:`~pipeline.runtime.lifecycle.tracked_stage`); checkpoints go to
+    :func:`~pipeline.runtime.lifecycle.checkpoint_dir`, where ``resume=true`` finds them.
     """
     batch, agent, config = build(cfg)  # config, layout and RF errors stop us here
     checkpoints = checkpoint_dir(cfg.out_dir)

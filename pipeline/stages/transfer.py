@@ -12,7 +12,7 @@ Writes into ``out_dir``:
 * ``transfer_starts.npz``: every seed's per-start successes, ``success_<agent>`` of shape
   (trained in, evaluated in, seed, start), the axes' names in its ``meta``;
 * ``order.json`` and ``order.png``: the partial order over the study's arenas
-  (:mod:`pipeline.order`, settings ``order`` of ``conf/transfer.yaml``), per agent. An
+  (:mod:`pipeline.transfer.order`, settings ``order`` of ``conf/transfer.yaml``), per agent. An
   ``extra_targets`` arena has no policy of its own, so it is evaluated but not ordered.
 """
 
@@ -27,13 +27,13 @@ from omegaconf import DictConfig
 from pipeline.agents import registry
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.evaluate import Evaluation, evaluate
-from pipeline.config import load_group, structured
-from pipeline.io import save_csv, save_figure, save_json, save_npz
-from pipeline.order import Order, OrderSettings, Successes, partial_order
-from pipeline.order_report import order_figure
-from pipeline.plots import transfer_figure
-from pipeline.stages import cli, run_or_exit, tracked_stage
-from pipeline.study import train_dir
+from pipeline.arena.figures import transfer_figure
+from pipeline.core.config import load_group, structured
+from pipeline.core.io import save_csv, save_figure, save_json, save_npz
+from pipeline.core.paths import train_dir
+from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.transfer.order import Order, OrderSettings, Successes, partial_order
+from pipeline.transfer.order_report import order_figure
 
 log = logging.getLogger(__name__)
 

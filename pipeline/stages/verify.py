@@ -48,14 +48,11 @@ from omegaconf import DictConfig
 
 from pipeline.agents.base import QFunction
 from pipeline.arena.evaluate import evaluate
-from pipeline.config import container
-from pipeline.io import atomic_path, save_json, save_npz
+from pipeline.core.config import container
+from pipeline.core.io import atomic_path, save_json, save_npz
 from pipeline.mdp.rules import RULE_NAMES, exit_rule
-from pipeline.skills.experience import Experience, record_rollouts
-from pipeline.skills.h2 import H2Settings, exit_errors, exit_metrics, unit_measures
-from pipeline.skills.verification import composite_policy
-from pipeline.stages import cli, run_or_exit, tracked_stage
-from pipeline.stages.skill_inputs import (
+from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.skill_inputs import (
     Parts,
     arena_batch,
     load_checked,
@@ -63,6 +60,9 @@ from pipeline.stages.skill_inputs import (
     load_pi_skill,
     parts,
 )
+from pipeline.skills.experience import Experience, record_rollouts
+from pipeline.skills.h2 import H2Settings, exit_errors, exit_metrics, unit_measures
+from pipeline.skills.verification import composite_policy
 
 log = logging.getLogger(__name__)
 

@@ -37,9 +37,9 @@ def tracked_run(
     ``config`` resolved as :data:`~pipeline.tracking.CONFIG_ARTIFACT`. At the end of the
     block this waits until the tracker has made every call and ended the run: FINISHED, or
     FAILED (KILLED on a ``BaseException`` such as KeyboardInterrupt or SIGTERM's
-    :class:`~pipeline.stages.Terminated`) with an ``error`` tag when the block raises; the
-    exception propagates. With tracking off it yields a logger that does nothing, starts no
-    process and imports nothing.
+    :class:`~pipeline.runtime.lifecycle.Terminated`) with an ``error`` tag when the block
+    raises; the exception propagates. With tracking off it yields a logger that does nothing,
+    starts no process and imports nothing.
 
     A failure of the tracker (MLflow refused a call, the store went away, the process died)
     fails a block that succeeded with :class:`TrackingError` (one line; the run ends FAILED

@@ -1,8 +1,8 @@
 """DQN checkpoints: the whole training state in ``checkpoint.pt`` (atomic writes).
 
 The file lives in the run's checkpoint directory (``<out_dir>.checkpoint``, beside
-``out_dir``: :func:`pipeline.stages.checkpoint_dir`), so a killed run leaves ``out_dir`` as
-it was and ``resume=true`` still finds it.
+``out_dir``: :func:`pipeline.runtime.lifecycle.checkpoint_dir`), so a killed run leaves
+``out_dir`` as it was and ``resume=true`` still finds it.
 
 Saved: frame and gradient-step counters (:class:`~pipeline.agents.dqn.loop.LoopState`),
 network and target network (the ``DQNLoss`` state), Adam state, the epsilon module, the
@@ -21,7 +21,7 @@ import torch
 from pipeline.agents.common import Curve, SnapshotSelector
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.parts import Learner
-from pipeline.io import atomic_path, corrupt
+from pipeline.core.io import atomic_path, corrupt
 
 log = logging.getLogger(__name__)
 

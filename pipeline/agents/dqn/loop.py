@@ -20,7 +20,7 @@ policy-selection state. ``resume=true`` continues from it. Lost on resume: the e
 running at the checkpoint (every copy starts a fresh episode, from a start generator
 reseeded with ``[seed, frames]``), so a resumed run continues the same learner but does not
 repeat the uninterrupted run's numbers. The stage removes the checkpoint once the run's
-``out_dir`` is complete (:func:`pipeline.stages.tracked_stage`).
+``out_dir`` is complete (:func:`pipeline.runtime.lifecycle.tracked_stage`).
 """
 
 import contextlib
@@ -326,7 +326,7 @@ def train_dqn(
             source: Any = LocalSource(env, learner, cfg)
         else:
             from pipeline.agents.dqn.ray_source import RaySource
-            from pipeline.parallel import ray_session
+            from pipeline.core.parallel import ray_session
 
             stack.enter_context(ray_session(parallel))
             source = RaySource(specs, cfg, env_seed, parallel)

@@ -22,7 +22,7 @@ from torchrl.objectives import DQNLoss, SoftUpdate
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.arena.evaluate import Policy
 from pipeline.arena.torchrl_env import ObsTransform
-from pipeline.io import atomic_path, corrupt
+from pipeline.core.io import atomic_path, corrupt
 
 #: The network artefact of a DQN training run (in its ``out_dir``).
 Q_NET = "q_net.pt"

@@ -2,7 +2,7 @@
 
 Choice: not TorchRL's ``RayCollector`` but the project's scheme (one PyBullet client of K
 copies per Ray actor, CPUs reserved in one placement group by
-:func:`pipeline.parallel.start_actors`, the same ``parallel.*`` keys as the tabular
+:func:`pipeline.core.parallel.start_actors`, the same ``parallel.*`` keys as the tabular
 agent). Each :class:`DQNWorker` runs a TorchRL ``Collector`` over its own
 :class:`~pipeline.arena.torchrl_env.ArenaTorchEnv` with its own copy of the acting policy
 (``QValueActor`` + ``EGreedyModule``). A round: the learner ``ray.put``s the network
@@ -34,7 +34,7 @@ from pipeline.agents.dqn.parts import (
 )
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.torchrl_env import ArenaTorchEnv
-from pipeline.parallel import start_actors, stop_actors
+from pipeline.core.parallel import start_actors, stop_actors
 
 
 class DQNWorker:

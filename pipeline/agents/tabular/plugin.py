@@ -19,7 +19,7 @@ from pipeline.agents.tabular.config import QLearningConfig
 from pipeline.agents.tabular.learner import Selector, TrainResult, learn, train_qlearning
 from pipeline.agents.tabular.policy import TabularQ
 from pipeline.arena.discretise import Discretiser
-from pipeline.io import load_npz, save_npz
+from pipeline.core.io import load_npz, save_npz
 from pipeline.mdp.rules import EXIT_VALUE
 from pipeline.skills.experience import Experience
 from pipeline.skills.predicate import Skill, skill_states
@@ -131,7 +131,7 @@ def _learn(job: TrainJob, disc: Discretiser, rng: np.random.Generator) -> TrainR
     if workers == 0:
         return train_qlearning(job.env, disc, job.config, rng)
     from pipeline.agents.tabular.ray_pool import RayPool
-    from pipeline.parallel import ray_session
+    from pipeline.core.parallel import ray_session
 
     batch, specs = job.env, job.specs
     with ray_session(job.parallel):

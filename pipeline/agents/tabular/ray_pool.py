@@ -27,7 +27,7 @@ from ray.exceptions import ActorDiedError, ActorUnavailableError
 from pipeline.agents.tabular.learner import Collector, Rollout
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
-from pipeline.parallel import start_actors, stop_actors
+from pipeline.core.parallel import start_actors, stop_actors
 
 log = logging.getLogger(__name__)
 

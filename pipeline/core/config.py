@@ -2,7 +2,7 @@
 
 Importing this module registers the config's resolvers: ``${urf.out_dir:<path>}`` (a
 stage's default ``out_dir``, :func:`default_out_dir`), ``${urf.staging:<out_dir>}``
-(Hydra's run directory: where the stage stages ``out_dir``, :func:`pipeline.io.staging_dir`),
+(Hydra's run directory: where the stage stages ``out_dir``, :func:`pipeline.core.io.staging_dir`),
 and the study's own, which read ``conf/study.yaml`` for the sweeps of ``conf/study_jobs/``:
 ``${urf.study:<key>}`` (a list of it as a sweep, :func:`study_sweep`) and
 ``${urf.floor:<seed>}`` (the noise-floor seed of a Hypothesis 2 unit, :func:`unit_floor`).
@@ -19,11 +19,11 @@ import yaml
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from pipeline.io import staging_dir
-from pipeline.study import RUNS
+from pipeline.core.io import staging_dir
+from pipeline.core.paths import RUNS
 
 #: The project's Hydra config tree (``conf/`` at the repository root).
-CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
 
 def default_out_dir(path: str) -> str:

@@ -21,8 +21,8 @@ from pipeline.agents.base import Agent, QFunction
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.robot import RobotSpec
-from pipeline.config import container
-from pipeline.io import load_npz
+from pipeline.core.config import container
+from pipeline.core.io import load_npz
 from pipeline.skills.predicate import Skill
 
 #: Arena keys that do not change the arena (how many copies run side by side).

@@ -12,7 +12,7 @@ from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
 from pipeline.arena.layout import Layout, Wall  # noqa: E402
 
 #: The widest a report figure is drawn, in inches: 1,344 px at the 120 dpi of
-#: :func:`pipeline.io.save_figure`, so a page or screen 1,400 px wide shows it whole.
+#: :func:`pipeline.core.io.save_figure`, so a page or screen 1,400 px wide shows it whole.
 MAX_WIDTH_IN = 11.2
 
 

@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.io import load_npz
-from pipeline.report import fmt, markdown_table, read_json
+from pipeline.core.io import load_npz
+from pipeline.core.paths import retrain_dir, verify_dir
+from pipeline.report.study import fmt, markdown_table, read_json
 from pipeline.skills.verdict import Thresholds, Unit, Verdict, decide
-from pipeline.study import retrain_dir, verify_dir
 
 #: pi_M of another seed inside the skill: judged like a rule, it shows what the criteria
 #: make of the learner's own noise.

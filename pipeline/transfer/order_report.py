@@ -1,6 +1,6 @@
 """The partial order over environments in the report: its Hasse figure and a plain table.
 
-The transfer stage draws :func:`order_figure` from the :class:`~pipeline.order.Order` of
+The transfer stage draws :func:`order_figure` from the :class:`~pipeline.transfer.order.Order` of
 each agent (``order.png``); the report stage turns ``order.json`` into
 :func:`order_table`, one plain sentence per pair of arenas.
 """
@@ -14,9 +14,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pipeline.order import Comparison, Order, levels  # noqa: E402
-from pipeline.plots import MAX_WIDTH_IN  # noqa: E402
-from pipeline.report import markdown_table  # noqa: E402
+from pipeline.arena.figures import MAX_WIDTH_IN  # noqa: E402
+from pipeline.report.study import markdown_table  # noqa: E402
+from pipeline.transfer.order import Comparison, Order, levels  # noqa: E402
 
 
 def edge_label(c: Comparison, implied: bool, sep: str = " ") -> str:
@@ -53,7 +53,7 @@ def panel_width_in(order: Order) -> float:
 
 
 def drawing_rows(order: Order) -> list[int]:
-    """Each class's row in the figure, 0 at the top: :func:`~pipeline.order.levels`.
+    """Each class's row in the figure, 0 at the top: :func:`~pipeline.transfer.order.levels`.
 
     A class that no class covers sits just above the highest class it covers instead, so
     that its arrows stay short.

@@ -1,10 +1,10 @@
 """The partial order over any arenas: train the policies that are missing, then the transfer.
 
-``python -m pipeline.order_study --artifacts DIR --arenas A,B,... [--agents qlearning,dqn]
+``python -m pipeline.transfer --artifacts DIR --arenas A,B,... [--agents qlearning,dqn]
 [--seeds 0,1,2] [--out DIR] [--train KEY=VALUE]... [--dry-run] [KEY=VALUE ...]``
 
 For every arena, agent and seed it looks for the train stage's model in
-``<artifacts>/train/<arena>/<agent>-seed<seed>/`` (:func:`pipeline.study.train_dir`, the
+``<artifacts>/train/<arena>/<agent>-seed<seed>/`` (:func:`pipeline.core.paths.train_dir`, the
 study's own layout, so the study's policies can sit there already). It runs
 ``python -m pipeline.stages.train`` for each one that is missing, then
 ``python -m pipeline.stages.transfer`` over all of them into ``--out`` (default
@@ -26,8 +26,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from pipeline.agents import registry
-from pipeline.config import known_options
-from pipeline.study import train_dir
+from pipeline.core.config import known_options
+from pipeline.core.paths import train_dir
 
 #: One policy of the order: agent, the arena it is trained in, training seed.
 Policy = tuple[str, str, int]
@@ -50,8 +50,9 @@ def check_names(arenas: Sequence[str], agents: Sequence[str], seeds: Sequence[in
     unknown = [a for a in arenas if a not in known_options("arena")]
     if unknown:
         raise ValueError(
-            f"unknown arenas {unknown}: add conf/arena/<name>.yaml (python -m "
-            f"pipeline.arena.family sample ... --write); known: {', '.join(known_options('arena'))}"
+            f"unknown arenas {unknown}: add conf/arena/<name>.yaml"
+            f" (python -m pipeline.design.family sample ... --write);"
+            f" known: {', '.join(known_options('arena'))}"
         )
     for agent in agents:
         registry.get(agent)  # ValueError listing the known agents
@@ -129,7 +130,7 @@ def names(text: str) -> list[str]:
 def parser() -> argparse.ArgumentParser:
     """The command line of :func:`main`."""
     ap = argparse.ArgumentParser(
-        prog="python -m pipeline.order_study", description=__doc__.split("\n")[0]
+        prog="python -m pipeline.transfer", description=__doc__.split("\n")[0]
     )
     ap.add_argument("--artifacts", required=True, help="holds train/<arena>/<agent>-seed<s>/")
     ap.add_argument("--arenas", type=names, required=True, help="conf/arena names: a,b,c")

@@ -2,7 +2,7 @@
 
 A wrong type or an unknown key fails at start-up with Hydra's message naming the key;
 value ranges (a negative learning rate, an empty budget) are checked by the components'
-own constructors (the agents' config dataclasses, :class:`~pipeline.rewards.UniversalRF`,
+own constructors (the agents' config dataclasses, :class:`~pipeline.rewards.universal.UniversalRF`,
 :func:`~pipeline.arena.layout.validate_layout`, ...), which the train stage builds before
 Ray or MLflow start.
 
@@ -23,10 +23,10 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from pipeline.agents import registry
-from pipeline.config import known_options
-from pipeline.order import OrderSettings
+from pipeline.core.config import known_options
 from pipeline.skills.h2 import H2Settings
 from pipeline.skills.verdict import Thresholds
+from pipeline.transfer.order import OrderSettings
 
 
 @dataclass
@@ -239,7 +239,7 @@ class DesignSchema:
     """``conf/design.yaml``: one candidate layout of the optimal-environment search."""
 
     family: str = MISSING
-    suite: Any = MISSING  # conf/suite/<name>.yaml (pipeline.arena.suite.build_suite)
+    suite: Any = MISSING  # conf/suite/<name>.yaml (pipeline.design.suite.build_suite)
     layout: dict[str, Any] = field(default_factory=dict)  # the family's parameters (numbers)
     layout_seed: int = 0
     copies: int = 64
@@ -326,7 +326,9 @@ def check_values(cfg: DictConfig) -> None:
     constructors.
     """
     for key in unknown_keys(cfg):
-        raise ValueError(f"{key}: no such key (see the stage's conf/*.yaml and pipeline/schema.py)")
+        raise ValueError(
+            f"{key}: no such key (see the stage's conf/*.yaml and pipeline/runtime/schema.py)"
+        )
     for key in sorted(OmegaConf.missing_keys(cfg)):
         raise ValueError(f"{key} is missing: set it in its YAML file or with {key}=...")
     for key, value in numbers(OmegaConf.to_container(cfg, resolve=True)):
@@ -361,7 +363,7 @@ def design_family(name: str) -> dict[str, Any]:
     ``layout`` holds every parameter of ``conf/arena_family/<name>.yaml`` at its default,
     so that ``layout.count=9`` overrides one of them (and ``layout.cont=9`` is refused).
     """
-    from pipeline.arena.family import load_family, param_space
+    from pipeline.design.family import load_family, param_space
 
     params = param_space(load_family(name)).values()
     return {"family": name, "layout": {p.name: p.default for p in params}}

@@ -1,7 +1,7 @@
 """Arena families: ``(family, params, seed)`` -> a checked :class:`~pipeline.arena.layout.Layout`.
 
 A family (``conf/arena_family/<name>.yaml``) names its generator
-(:mod:`pipeline.arena.generators`), the boundary, start region and ``copies`` its layouts
+(:mod:`pipeline.design.generators`), the boundary, start region and ``copies`` its layouts
 share with the paper arena it generalises, the generator's ``fixed`` settings and its
 ``params``: each with ``low``, ``high``, ``default`` (and ``integer: true`` for counts), the
 ranges a sweep draws from (:func:`param_space`). :func:`sample_layout` refuses a
@@ -9,11 +9,11 @@ parameter outside its range with a ``ValueError`` and a layout the task cannot b
 with a :class:`~pipeline.arena.layout.LayoutError`: the checks of
 :func:`~pipeline.arena.layout.validate_layout`, the light nearer than ``k_max`` to every
 corner, and a collision-free path from every start to the light
-(:func:`~pipeline.arena.reach.unreachable`). :func:`write_arena` saves a layout as a
+(:func:`~pipeline.design.reach.unreachable`). :func:`write_arena` saves a layout as a
 ``conf/arena`` file. The command line (docs/environments.md)::
 
-    python -m pipeline.arena.family sample obstacles seed=3 count=5 --write conf/arena/x.yaml
-    python -m pipeline.arena.family params obstacles
+    python -m pipeline.design.family sample obstacles seed=3 count=5 --write conf/arena/x.yaml
+    python -m pipeline.design.family params obstacles
 """
 
 import argparse
@@ -25,11 +25,11 @@ from typing import Any
 import numpy as np
 import yaml
 
-from pipeline.arena.generators import GENERATORS
 from pipeline.arena.layout import Layout, LayoutError, parse_layout, validate_layout
-from pipeline.arena.reach import unreachable
-from pipeline.config import load_group
-from pipeline.io import save_text
+from pipeline.core.config import load_group
+from pipeline.core.io import save_text
+from pipeline.design.generators import GENERATORS
+from pipeline.design.reach import unreachable
 
 
 @dataclass(frozen=True)
@@ -199,7 +199,7 @@ def write_arena(path: str | Path, layout: Layout, copies: int, note: str = "") -
 def main(argv: Sequence[str] | None = None) -> None:
     """``sample``: one layout (its figure, optionally a conf/arena file); ``params``: the ranges."""
     ap = argparse.ArgumentParser(
-        prog="python -m pipeline.arena.family", description=__doc__.split("\n")[0]
+        prog="python -m pipeline.design.family", description=__doc__.split("\n")[0]
     )
     ap.add_argument("command", choices=["sample", "params"])
     ap.add_argument("family", help="a conf/arena_family name")
@@ -226,12 +226,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     print(f"{layout.name}: {n_cyl} cylinders, {n_walls} walls, light {layout.light}")
     if args.write:
         note = f"Sampled: family {args.family}, seed {seed}, params {params}\n"
-        note += "(python -m pipeline.arena.family)"
+        note += "(python -m pipeline.design.family)"
         write_arena(args.write, layout, int(cfg["copies"]), note)
         print(f"wrote {args.write}")
     if args.figure:
-        from pipeline.io import save_figure
-        from pipeline.plots import layout_figure
+        from pipeline.arena.figures import layout_figure
+        from pipeline.core.io import save_figure
 
         save_figure(
             args.figure, layout_figure(layout, float(load_group("rf", "universal")["k_min"]))

@@ -3,7 +3,7 @@
 Each generator reads the family's mapping (``conf/arena_family/<family>.yaml``: the
 boundary, and the settings in its ``fixed`` block), its resolved parameters and a numpy
 generator, and returns ``(cylinders, walls, light)``;
-:func:`pipeline.arena.family.sample_layout` adds the boundary and start region and checks
+:func:`pipeline.design.family.sample_layout` adds the boundary and start region and checks
 the result. A generator raises
 :class:`~pipeline.arena.layout.LayoutError` when the parameters cannot be built (more
 cylinders than lattice sites); whether the result can be solved is checked afterwards.

@@ -19,7 +19,7 @@ from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
-from pipeline.io import save_csv, save_json, save_text
+from pipeline.core.io import save_csv, save_json, save_text
 
 log = logging.getLogger(__name__)
 

@@ -21,9 +21,9 @@ import numpy as np
 
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import Policy, evaluate
-from pipeline.arena.family import arena_spec, load_family, param_space, sample_layout
 from pipeline.arena.layout import Layout, LayoutError
-from pipeline.config import load_group
+from pipeline.core.config import load_group
+from pipeline.design.family import arena_spec, load_family, param_space, sample_layout
 
 
 @dataclass(frozen=True)

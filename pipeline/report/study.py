@@ -16,9 +16,9 @@ import matplotlib.image as mpimg  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pipeline.arena.figures import MAX_WIDTH_IN, draw_layout, plot_success  # noqa: E402
 from pipeline.arena.layout import Layout  # noqa: E402
-from pipeline.io import load_json, load_npz  # noqa: E402
-from pipeline.plots import MAX_WIDTH_IN, draw_layout, plot_success  # noqa: E402
+from pipeline.core.io import load_json, load_npz  # noqa: E402
 from pipeline.skills.figures import RULE_TITLES  # noqa: E402
 
 

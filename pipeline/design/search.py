@@ -13,7 +13,7 @@ from typing import Any
 
 from omegaconf import DictConfig
 
-from pipeline.arena.family import load_family, param_space
+from pipeline.design.family import load_family, param_space
 
 
 def suggest_layout(config: DictConfig, trial: Any) -> None:

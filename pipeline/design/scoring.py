@@ -1,14 +1,14 @@
 """Suite scores of trained policies: per training seed, then combined with a CI over seeds.
 
 A policy's suite score is its success rate over all the starts of a suite
-(:mod:`pipeline.arena.suite`; every layout has the same number of starts, so layouts weigh
+(:mod:`pipeline.design.suite`; every layout has the same number of starts, so layouts weigh
 equally). :func:`score_train_dir` loads the policy a train stage wrote into its
 ``out_dir`` (as the transfer stage does) and scores it with the robot and RF it was
 trained with; :func:`combine_seeds` gives the mean over training seeds and its percentile
 CI from :func:`~pipeline.skills.stats.hierarchical_bootstrap` (seeds resampled, then each
 chosen seed's starts). From the command line, one line per train run and the combined score::
 
-    python -m pipeline.scoring heldout runs/train/obstacles/qlearning-seed{0,1,2}
+    python -m pipeline.design.scoring heldout runs/train/obstacles/qlearning-seed{0,1,2}
 """
 
 import argparse
@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.agents import registry
-from pipeline.arena.suite import Suite, load_suite, suite_score
+from pipeline.design.suite import Suite, load_suite, suite_score
 from pipeline.skills.stats import hierarchical_bootstrap
 
 
@@ -47,7 +47,7 @@ class SuiteScore:
 def score_train_dir(
     train_dir: str | Path, suite: Suite, agent: str = "qlearning"
 ) -> dict[str, np.ndarray]:
-    """:func:`~pipeline.arena.suite.suite_score` of the greedy policy trained in ``train_dir``.
+    """:func:`~pipeline.design.suite.suite_score` of the greedy policy trained in ``train_dir``.
 
     Raises:
         FileNotFoundError: when ``train_dir`` holds no model of ``agent``.
@@ -70,7 +70,7 @@ def combine_seeds(
 ) -> SuiteScore:
     """The mean suite score over training seeds and its ``level`` bootstrap CI.
 
-    ``per_seed[s]`` is one seed's :func:`~pipeline.arena.suite.suite_score` (the same suite
+    ``per_seed[s]`` is one seed's :func:`~pipeline.design.suite.suite_score` (the same suite
     for every seed). With one seed the CI covers the starts alone.
 
     Raises:
@@ -93,7 +93,7 @@ def combine_seeds(
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Score the policies of some train runs on a suite and combine them over their seeds."""
-    ap = argparse.ArgumentParser(prog="python -m pipeline.scoring", description=main.__doc__)
+    ap = argparse.ArgumentParser(prog="python -m pipeline.design.scoring", description=main.__doc__)
     ap.add_argument("suite", help="a conf/suite name")
     ap.add_argument("train_dirs", nargs="+", help="train stage out_dirs, one per training seed")
     ap.add_argument("--agent", default="qlearning", help="the agent that trained them")

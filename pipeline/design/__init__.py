@@ -1,0 +1,1 @@
+"""Environment design: arena families, held-out suites, suite scores, the Optuna search."""

@@ -1,0 +1,1 @@
+"""A stage job's life: config schemas, checked inputs, staging and tracking, sweep summaries."""

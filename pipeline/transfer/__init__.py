@@ -1,0 +1,1 @@
+"""Transfer between arenas and the partial order over environments it gives."""
