@@ -199,9 +199,9 @@ stages:
       - pipeline/report/study.py
       - pipeline/report/h2.py
       - pipeline/transfer/order_report.py   # the order's table
-      - pipeline/skills/verdict.py
+      - pipeline/skills/h2/verdict.py
       - pipeline/skills/figures.py
-      - pipeline/skills/stats.py
+      - pipeline/core/stats.py
       - pipeline/core/paths.py
       - pipeline/arena/figures.py
       - conf/arena                # Fig. 1 draws the layouts

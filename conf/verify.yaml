@@ -29,7 +29,7 @@ eval:                        # the same starts as train's evaluation (conf/confi
   seed: 12345
   paired: 1000               # h2.starts and h2.visits (one key, so experiments shrink both)
 
-# Hypothesis 2 against the simulator (pipeline/skills/h2.py), written to h2.npz and as
+# Hypothesis 2 against the simulator (pipeline/skills/h2/measures.py), written to h2.npz and as
 # skill/<policy>/{a1,t5,mean_loss,paired_*,d_*,mcnemar_*} (policy: each rule, and floor =
 # pi_M of reference_train_dir used inside the skill)
 h2:
@@ -38,7 +38,7 @@ h2:
   loss_small: 1.0            # a1: share of visits where the policy's action costs pi_M <= this
   loss_large: 5.0            # t5: share where it costs more than this
 
-# The verdict over the study's seeds (the report stage; pipeline/skills/verdict.py)
+# The verdict over the study's seeds (the report stage; pipeline/skills/h2/verdict.py)
 verdict:
   exact_agreement: 1.0       # (a) tabular: exact-model exit_value agreement on every unit
   a1_margin: -0.03           # (b) IQM of a1 - a1(floor): 95 % lower bound >= this

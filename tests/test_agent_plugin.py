@@ -20,7 +20,7 @@ from pipeline.agents.base import Trained, TrainJob
 from pipeline.core.config import structured
 from pipeline.core.io import save_json
 from pipeline.runtime.lifecycle import extract, retrain, train, verify
-from pipeline.skills.verification import policy_agreement_pair
+from pipeline.skills.h2.checks import policy_agreement_pair
 
 ARENA = ["arena=corridor", "arena.copies=8", "tracking=off", "seed=3"]
 

@@ -6,14 +6,15 @@ import pytest
 import scipy.stats
 
 from pipeline.arena.episodes import make_arena_batch
-from pipeline.skills.oracle import FREE, action_values, discounted_rollouts, probe_rows
-from pipeline.skills.stats import (
+from pipeline.arena.probe import FREE, discounted_rollouts, probe_rows
+from pipeline.core.stats import (
     discordant,
     hierarchical_bootstrap,
     iqm,
     mcnemar_exact,
     stratified_bootstrap_iqm,
 )
+from pipeline.skills.h2.oracle import action_values
 
 GAMMA = 0.98
 

@@ -10,13 +10,13 @@ from pipeline.core.config import load_group
 from pipeline.mdp.rules import EXIT_VALUE, PAPER, RULE_NAMES, RULES
 from pipeline.skills import RecordingBatch, Skill, SkillEnv, SkillRF, skill_states
 from pipeline.skills.experience import behaviour_policy, record_rollouts
-from pipeline.skills.rf import TabularExits
-from pipeline.skills.verification import (
+from pipeline.skills.h2.checks import (
     agreement_pair,
     composite_policy,
     policy_agreement_pair,
     stochasticity,
 )
+from pipeline.skills.rf import TabularExits
 
 DISC = Discretiser((0.5, 1.0, 2.0, 3.0), 8, 0.3, 9)
 GAMMA = 0.98

@@ -5,8 +5,8 @@ import pytest
 
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.mdp.rules import EXIT_VALUE
-from pipeline.skills.h2 import H2Settings, exit_errors, unit_measures
-from pipeline.skills.verdict import Thresholds, Unit, decide
+from pipeline.skills.h2.measures import H2Settings, exit_errors, unit_measures
+from pipeline.skills.h2.verdict import Thresholds, Unit, decide
 
 TH = Thresholds(
     exact_agreement=1.0,

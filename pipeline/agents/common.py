@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from pipeline.arena.evaluate import Policy, evaluate
-from pipeline.skills.oracle import FREE, discounted_rollouts, probe_rows
+from pipeline.arena.probe import FREE, discounted_rollouts, probe_rows
 
 #: How a greedy policy is scored on validation starts: ``score(batch, policy, starts)``.
 Score = Callable[[Any, Policy, np.ndarray], float]

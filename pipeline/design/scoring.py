@@ -5,7 +5,7 @@ A policy's suite score is its success rate over all the starts of a suite
 equally). :func:`score_train_dir` loads the policy a train stage wrote into its
 ``out_dir`` (as the transfer stage does) and scores it with the robot and RF it was
 trained with; :func:`combine_seeds` gives the mean over training seeds and its percentile
-CI from :func:`~pipeline.skills.stats.hierarchical_bootstrap` (seeds resampled, then each
+CI from :func:`~pipeline.core.stats.hierarchical_bootstrap` (seeds resampled, then each
 chosen seed's starts). From the command line, one line per train run and the combined score::
 
     python -m pipeline.design.scoring heldout runs/train/obstacles/qlearning-seed{0,1,2}
@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.agents import registry
+from pipeline.core.stats import hierarchical_bootstrap
 from pipeline.design.suite import Suite, load_suite, suite_score
-from pipeline.skills.stats import hierarchical_bootstrap
 
 
 @dataclass(frozen=True)

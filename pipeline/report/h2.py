@@ -2,8 +2,8 @@
 
 For every skill agent x skill x exit rule of the study, the units (arena x seed) are read
 from each verify stage's ``verify.json`` and ``h2.npz``
-(:func:`~pipeline.skills.h2.unit_measures`), judged by
-:func:`~pipeline.skills.verdict.decide`, and written as ``summary.json`` keys
+(:func:`~pipeline.skills.h2.measures.unit_measures`), judged by
+:func:`~pipeline.skills.h2.verdict.decide`, and written as ``summary.json`` keys
 (``h2/<agent>/<rule>/...``), a verdict table and a plain reading that explains every FAIL:
 which criteria, whether the failure replicates over seeds, how the composite fails
 (boundary exits or time-outs), what pi_M' earns in M' against pi_M, and the smallest
@@ -19,7 +19,7 @@ import numpy as np
 from pipeline.core.io import load_npz
 from pipeline.core.paths import retrain_dir, verify_dir
 from pipeline.report.study import fmt, markdown_table, read_json
-from pipeline.skills.verdict import Thresholds, Unit, Verdict, decide
+from pipeline.skills.h2.verdict import Thresholds, Unit, Verdict, decide
 
 #: pi_M of another seed inside the skill: judged like a rule, it shows what the criteria
 #: make of the learner's own noise.
@@ -195,7 +195,7 @@ def exit_points(
     """``{arena: {rule: (visit_xy, exit_xy, paid - worth)}}`` over the study's seeds.
 
     The visits are pi_M's skill visits where pi_M''s one-step loss exceeds ``large``; the
-    exits those pi_M' reaches from them (:func:`~pipeline.skills.h2.exit_errors`).
+    exits those pi_M' reaches from them (:func:`~pipeline.skills.h2.measures.exit_errors`).
     """
     arenas = h2_by_arena(verified)
     out: dict[str, dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}

@@ -24,8 +24,8 @@ from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from pipeline.agents import registry
 from pipeline.core.config import known_options
-from pipeline.skills.h2 import H2Settings
-from pipeline.skills.verdict import Thresholds
+from pipeline.skills.h2.measures import H2Settings
+from pipeline.skills.h2.verdict import Thresholds
 from pipeline.transfer.order import OrderSettings
 
 

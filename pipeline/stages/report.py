@@ -52,7 +52,7 @@ from pipeline.report.study import (
 )
 from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
 from pipeline.skills.figures import exit_figure, loss_figure
-from pipeline.skills.verdict import Thresholds
+from pipeline.skills.h2.verdict import Thresholds
 from pipeline.tracking import git_commit, run_link, stage_runs
 from pipeline.transfer.order_report import order_table
 

@@ -22,13 +22,13 @@ Metrics (``skill/`` namespace; ``<rule>`` is ``paper`` or ``exit_value``):
   ``skill/exact/mixed_exit_pairs`` (skill pairs that both stay and leave);
 * ``skill/baseline/agreement_*`` (with ``reference_train_dir``, ``reference_seed``): pi_M vs
   the pi_M of another training seed, the agreement that relearning M itself reaches;
-* against the simulator (:func:`~pipeline.skills.h2.unit_measures`, settings ``h2``), per
+* against the simulator (:func:`~pipeline.skills.h2.measures.unit_measures`, settings ``h2``), per
   policy (each rule, and ``floor``: the reference pi_M inside the skill):
   ``skill/<policy>/{a1,t5,mean_loss}`` (one-step losses on pi_M's skill visits) and the
   paired composite ``skill/<policy>/{paired_success,paired_return,d_success,d_return,
   mcnemar_*,boundary_exits,timeouts}``; ``skill/h2/*`` pi_M's own. Per start and per visit
   in ``h2.npz``;
-* R' where pi_M' loses most (:func:`~pipeline.skills.h2.exit_errors`): from each visit
+* R' where pi_M' loses most (:func:`~pipeline.skills.h2.measures.exit_errors`): from each visit
   with a one-step loss above ``h2.loss_large``, pi_M' runs in M' to its exit;
   ``skill/<rule>/{large_loss_exits,exit_error_median,exit_overpaid}`` (R' paid there minus
   the exit's value to pi_M by rollout: median, share above 1); the exits in ``h2.npz``
@@ -61,8 +61,8 @@ from pipeline.runtime.skill_inputs import (
     parts,
 )
 from pipeline.skills.experience import Experience, record_rollouts
-from pipeline.skills.h2 import H2Settings, exit_errors, exit_metrics, unit_measures
-from pipeline.skills.verification import composite_policy
+from pipeline.skills.h2.checks import composite_policy
+from pipeline.skills.h2.measures import H2Settings, exit_errors, exit_metrics, unit_measures
 
 log = logging.getLogger(__name__)
 
@@ -101,7 +101,7 @@ def verify_metrics(cfg: DictConfig) -> tuple[dict[str, float], dict[str, np.ndar
     """Every ``skill/*`` metric of one arena x skill (the hook for experiment tracking).
 
     Also returns the per-start and per-visit arrays of the Hypothesis 2 measures
-    (:func:`~pipeline.skills.h2.unit_measures`; ``h2.npz``).
+    (:func:`~pipeline.skills.h2.measures.unit_measures`; ``h2.npz``).
     """
     p = parts(cfg)
     settings = H2Settings(**container(cfg.h2))

@@ -9,7 +9,7 @@ seed, every policy run from the same fixed starts of each arena. For the pair (A
   in B)`` (seed k of A against seed k of B: the training seeds are independent, the pairing
   by index is a convention);
 * ``d``, its mean, and a ``confidence`` percentile CI from
-  :func:`~pipeline.skills.stats.hierarchical_bootstrap` (seeds resampled, then each chosen
+  :func:`~pipeline.core.stats.hierarchical_bootstrap` (seeds resampled, then each chosen
   seed's starts);
 * ``A ⪰ B`` when the CI's lower bound is >= ``-margin``: a non-inferiority test at
   ``(1 - confidence) / 2`` one-sided. ``A ~ B`` (equivalent) when it holds both ways,
@@ -40,7 +40,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from pipeline.skills.stats import hierarchical_bootstrap
+from pipeline.core.stats import hierarchical_bootstrap
 
 #: ``success[trained_in][evaluated_in]``: one per-start boolean array per training seed.
 Successes = Mapping[str, Mapping[str, Sequence[np.ndarray]]]

@@ -22,8 +22,8 @@ from pipeline.agents.dqn.loop import train_dqn
 from pipeline.agents.dqn.parts import Q_NET, load_q_net, net_policy, save_q_net
 from pipeline.arena.torchrl_env import ObsTransform
 from pipeline.skills.experience import Experience
+from pipeline.skills.h2.checks import policy_agreement_pair
 from pipeline.skills.predicate import Skill
-from pipeline.skills.verification import policy_agreement_pair
 
 #: What the frozen network of R' keeps of its train stage's meta (the agent it was trained
 #: with, too: its reward scale).

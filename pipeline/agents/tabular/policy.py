@@ -7,9 +7,9 @@ import numpy as np
 from pipeline.agents.tabular.qlearning import greedy
 from pipeline.arena.discretise import Discretiser
 from pipeline.skills.experience import Experience
+from pipeline.skills.h2.checks import agreement_pair, exact_check
 from pipeline.skills.predicate import Skill, skill_states
 from pipeline.skills.rf import SkillRF, TabularExits
-from pipeline.skills.verification import agreement_pair, exact_check
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,5 +48,5 @@ class TabularQ:
         return agreement_pair(self.q, other.q, uniform.s, visits.s)
 
     def model_check(self, skill: Skill, exp: Experience, visits: Experience) -> dict[str, float]:
-        """:func:`~pipeline.skills.verification.exact_check` of this Q-table."""
+        """:func:`~pipeline.skills.h2.checks.exact_check` of this Q-table."""
         return exact_check(exp, skill_states(skill, self.disc), self.q, self.gamma, visits.s)

@@ -3,7 +3,7 @@
 Given pi_M, pi_M' per rule and the *floor* (pi_M of another training seed, used inside
 the skill as pi_M' is), on the same starts:
 
-* **one-step loss** on greedy skill visits of pi_M (:mod:`pipeline.skills.oracle`):
+* **one-step loss** on greedy skill visits of pi_M (:mod:`pipeline.skills.h2.oracle`):
   ``a1`` (share of visits where the policy's action costs pi_M at most ``loss_small``),
   ``t5`` (share costing more than ``loss_large``), the mean loss;
 * **paired composite**: pi_M alone and the composite (the policy inside the skill, pi_M
@@ -23,21 +23,14 @@ import numpy as np
 
 from pipeline.arena.episodes import ArenaBatch
 from pipeline.arena.evaluate import Evaluation, Policy, evaluate
+from pipeline.arena.probe import FREE, Probe, discounted_rollouts, probe_rows
+from pipeline.core.stats import discordant, mcnemar_exact
 from pipeline.mdp.rules import ExitRule
 from pipeline.skills.env import SkillEnv
 from pipeline.skills.experience import Experience, RecordingBatch, record_rollouts
-from pipeline.skills.oracle import (
-    FREE,
-    Probe,
-    action_values,
-    discounted_rollouts,
-    loss_shares,
-    one_step_loss,
-    probe_rows,
-)
+from pipeline.skills.h2.checks import composite_policy
+from pipeline.skills.h2.oracle import action_values, loss_shares, one_step_loss
 from pipeline.skills.rf import ExitRF
-from pipeline.skills.stats import discordant, mcnemar_exact
-from pipeline.skills.verification import composite_policy
 
 
 @dataclass
@@ -67,7 +60,7 @@ def run_pi_m(
 ) -> tuple[Experience, Evaluation]:
     """pi_M from every probe row, once: up to ``n`` of its skill visits, and its outcomes.
 
-    The returns of the evaluation are discounted (:class:`~pipeline.skills.oracle.Probe`).
+    The returns of the evaluation are discounted (:class:`~pipeline.skills.h2.oracle.Probe`).
     """
     exp, alone = record_rollouts(Probe(batch, gamma), None, pi_m, rows)
     visits = exp.select(in_skill(exp.obs))

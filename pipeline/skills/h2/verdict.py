@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pipeline.skills.stats import hierarchical_bootstrap, stratified_bootstrap_iqm
+from pipeline.core.stats import hierarchical_bootstrap, stratified_bootstrap_iqm
 
 CRITERIA = ("a", "b", "c", "d")
 

@@ -1,12 +1,10 @@
-"""The simulator as oracle: ``Q^pi(pose, a)`` by rollouts, and discounted paired returns.
+"""Discounted rollouts from recorded poses: the arena as a deterministic oracle.
 
 At pose level the arena is deterministic: from a recorded pose (and the tick ``t`` of its
 episode, for the time limit), take action ``a`` once and then follow ``pi`` to the end of
-the episode; the discounted return is ``Q^pi(pose, a)`` exactly. :func:`action_values`
-does this for every action of many visits, K copies at a time, by driving
-:func:`~pipeline.arena.evaluate.evaluate` through :class:`Probe` (no second episode
-loop). The one-step loss of a policy on a visit is
-``Q^{pi_M}(pose, pi_M) - Q^{pi_M}(pose, pi)`` (:func:`one_step_loss`).
+the episode; the discounted return is ``Q^pi(pose, a)`` exactly.
+:func:`discounted_rollouts` runs such episodes K copies at a time, by driving
+:func:`~pipeline.arena.evaluate.evaluate` through :class:`Probe` (no second episode loop).
 """
 
 from dataclasses import replace
@@ -76,43 +74,3 @@ def discounted_rollouts(
 ) -> Evaluation:
     """One episode of ``policy`` per probe row; ``returns`` are discounted returns."""
     return evaluate(Probe(batch, gamma), policy, rows, record=0)
-
-
-def action_values(
-    batch: ArenaBatch,
-    policy: Policy,
-    poses: np.ndarray,
-    t0: np.ndarray,
-    n_actions: int,
-    gamma: float,
-) -> np.ndarray:
-    """``Q^policy(pose_i, a)`` for every visit ``i`` and action ``a``: shape (n, A).
-
-    Each is the discounted return of taking ``a`` at ``pose_i`` (``t0_i`` ticks into its
-    episode) and following ``policy`` to the episode's end.
-    """
-    n = len(poses)
-    rows = probe_rows(
-        np.repeat(poses, n_actions, axis=0),
-        np.repeat(t0, n_actions),
-        np.tile(np.arange(n_actions), n),
-    )
-    return discounted_rollouts(batch, policy, rows, gamma).returns.reshape(n, n_actions)
-
-
-def one_step_loss(q: np.ndarray, reference: np.ndarray, chosen: np.ndarray) -> np.ndarray:
-    """``q[i, reference_i] - q[i, chosen_i]``: what choosing ``chosen`` costs per visit."""
-    rows = np.arange(len(q))
-    return q[rows, reference] - q[rows, chosen]
-
-
-def loss_shares(loss: np.ndarray, small: float, large: float) -> dict[str, float]:
-    """``a1``: share of visits with loss <= ``small``; ``t5``: share > ``large``; the mean."""
-    if not len(loss):
-        nan = float("nan")
-        return {"a1": nan, "t5": nan, "mean_loss": nan}
-    return {
-        "a1": float(np.mean(loss <= small)),
-        "t5": float(np.mean(loss > large)),
-        "mean_loss": float(np.mean(loss)),
-    }
