@@ -1,8 +1,10 @@
 """A third agent plugs in through the registry alone: train -> extract -> retrain -> verify.
 
-The toy agent acts uniformly at random and believes every Q-value is 0. It is registered
-here (its config schema in Hydra's ConfigStore as ``agent=random``, the agent in
-:mod:`pipeline.agents.registry`); no stage module knows it.
+The toy agent acts uniformly at random and believes every Q-value is 0. It implements only
+the agent face of :mod:`pipeline.agents.base` (config, model file, states, meta, train,
+load, save, resume check, model logging; its policy: act, values, gamma, no table). It is
+registered here (its config schema in Hydra's ConfigStore as ``agent=random``, the agent in
+:mod:`pipeline.agents.registry`); no stage or skill module knows it.
 """
 
 import json
@@ -19,8 +21,7 @@ from pipeline.agents import registry
 from pipeline.agents.base import Trained, TrainJob
 from pipeline.core.config import structured
 from pipeline.core.io import save_json
-from pipeline.runtime.lifecycle import extract, retrain, train, verify
-from pipeline.skills.h2.checks import policy_agreement_pair
+from pipeline.stages import extract, retrain, train, verify
 
 ARENA = ["arena=corridor", "arena.copies=8", "tracking=off", "seed=3"]
 
@@ -40,6 +41,7 @@ class RandomQ:
     """Uniformly random actions; every Q-value is 0."""
 
     gamma = 0.98
+    table = None
 
     def __init__(self, seed: int, n_actions: int):
         self.rng, self.n_actions = np.random.default_rng(seed), n_actions
@@ -47,36 +49,13 @@ class RandomQ:
     def act(self, obs):
         return self.rng.integers(0, self.n_actions, len(obs))
 
-    def exits(self, skill):
-        return ZeroExits(skill, self.n_actions)
-
-    def agreement(self, other, uniform, visits):
-        return policy_agreement_pair(self.act, other.act, uniform.obs, visits.obs)
-
-    def model_check(self, skill, exp, visits):
-        return {}
-
-
-@dataclass
-class ZeroExits:
-    skill: object
-    n_actions: int
-    gamma: float = 0.98
-
-    def in_skill(self, obs):
-        return self.skill.holds(obs)
-
-    def q_sa(self, obs, a):
-        return np.zeros(len(a))
-
-    def value(self, obs):
-        return np.zeros(len(obs))
+    def values(self, obs):
+        return np.zeros((len(obs), self.n_actions))
 
 
 class RandomAgent:
     name = "random"
     schema = RandomConfig
-    rf_arrays = ()
     model_modules = ()
 
     def config(self, agent):
@@ -91,30 +70,24 @@ class RandomAgent:
     def meta(self, config, n_sensors):
         return {}
 
-    def check_skill(self, config, skill, n_sensors):
-        pass
-
     def check_resume(self, out_dir, resume):
         if resume:
             raise ValueError("the random agent has nothing to resume")
 
     def train(self, job: TrainJob) -> Trained:
         t0 = time.perf_counter()
-        save_json(job.out_dir / job.model_file, {"meta": job.meta})
         steps = job.config.total_steps
         history = [{"step": float(steps), "train/success_rate": 0.0, "train/return": 0.0}]
         q = RandomQ(job.seed, job.env.robot.n_actions)
+        self.save(q, job.out_dir / job.model_file, job.meta)
         return Trained(q, history, steps, steps, max(time.perf_counter() - t0, 1e-6))
+
+    def save(self, q, path: Path, meta):
+        save_json(path, {"meta": dict(meta)})
 
     def load(self, path: Path, stage):
         meta = json.loads(path.read_text())["meta"]
         return RandomQ(meta["seed"], len(meta["robot"]["actions"])), meta
-
-    def freeze(self, q, rf, exits, out_dir, meta):
-        return {}
-
-    def thaw(self, path, arrays, meta, skill):
-        return RandomQ(meta["seed"], len(meta["robot"]["actions"])), None
 
     def log_model(self, tracker, out_dir):
         pass
@@ -158,6 +131,7 @@ def test_a_registered_agent_runs_every_stage_of_the_study(random_agent, tmp_path
             )
         )
         assert (dirs[rule] / "retrain_policy.json").is_file()
+    assert (dirs["extract"] / "extract_policy.json").is_file()  # R': pi_M itself, kept
     out = verify.run(
         compose_config(
             *agent,

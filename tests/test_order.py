@@ -149,7 +149,7 @@ TINY_STUDY = ["study.arenas=[obstacles,corridor]", "study.agents=[qlearning]", "
 def tiny_study(tmp_path_factory):
     """Tiny Q-tables of two arenas x two seeds (train's own artefacts), then the transfer."""
     from pipeline.core.paths import train_dir
-    from pipeline.runtime.lifecycle import train, transfer
+    from pipeline.stages import train, transfer
 
     root = tmp_path_factory.mktemp("artifacts")
     for arena in ("obstacles", "corridor"):

@@ -6,7 +6,7 @@ import pytest
 from support import compose_config
 
 from pipeline.report.study import agreement_rows, fmt, markdown_table, transfer_table
-from pipeline.runtime.lifecycle import report
+from pipeline.stages import report
 
 
 def test_cells_show_three_decimals_counts_as_integers_and_nan_as_na():

@@ -16,7 +16,7 @@ from pipeline.skills.h2.checks import (
     policy_agreement_pair,
     stochasticity,
 )
-from pipeline.skills.rf import TabularExits
+from pipeline.skills.rf import ObsExits, TabularExits
 
 DISC = Discretiser((0.5, 1.0, 2.0, 3.0), 8, 0.3, 9)
 GAMMA = 0.98
@@ -119,21 +119,22 @@ def net_exits(seed=0, scale=0.01):
     """R' of a random Q-network (a DQN's); and its Q-values of raw observations in eq. 1 units."""
     import torch
 
-    from pipeline.agents.dqn.exits import NetSkillRF
     from pipeline.agents.dqn.parts import make_qnet
+    from pipeline.agents.dqn.plugin import NetQ
     from pipeline.arena.torchrl_env import ObsTransform
 
     torch.manual_seed(seed)
     net = make_qnet(11, 3, (16,)).eval()
     transform = ObsTransform(3.0, 1.0, 9)
+    agent = {**load_group("agent", "dqn"), "gamma": GAMMA}
+    agent["loss"] = {**agent["loss"], "reward_scale": scale}
+    pi_m = NetQ(net, {"agent": agent, "obs_transform": transform.to_dict()})
 
     def q(obs):
         with torch.no_grad():
             return net(torch.as_tensor(np.asarray(obs) / transform.scale, dtype=torch.float32))
 
-    return NetSkillRF(
-        skill("near_obstacle"), net, transform, GAMMA, scale
-    ), lambda o: q(o).numpy() / scale
+    return ObsExits(skill("near_obstacle"), pi_m, 3), lambda o: q(o).numpy() / scale
 
 
 def make_env(arena, rule, poses, kind="tabular"):

@@ -10,7 +10,7 @@ from omegaconf import open_dict
 from support import TINY_DQN, compose_config
 
 from pipeline.core.io import load_npz
-from pipeline.runtime.lifecycle import extract, retrain, train, verify
+from pipeline.stages import extract, retrain, train, verify
 
 TINY_AGENT = [
     "agent.total_steps=4000",

@@ -1,11 +1,13 @@
-"""The agent protocol: what the stages and the skill pipeline need of a learner.
+"""The agent face: what a learner is, and all the stages and the skill pipeline ask of it.
 
 An agent is a plugin (``pipeline/agents/<name>/``) registered under ``cfg.agent.name``
 (:mod:`pipeline.agents.registry`). The stages never ask which agent they run: they
 validate its config (:meth:`Agent.config`), hand it a :class:`TrainJob` (the arena of M, or
-the skill MDP M'), and get back a :class:`Trained` whose :class:`QFunction` acts greedily,
-builds the skill RF R' from its Q-values and compares itself with another policy. Saved
-models come back through :meth:`Agent.load`.
+the skill MDP M') and get back a :class:`Trained` whose :class:`QFunction` acts greedily
+and gives its Q-values: of raw observations, and of its discrete states when it has a
+discretiser (:meth:`Agent.states`; its Q-table is then :class:`TableQ`). Saved models come
+back through :meth:`Agent.load`. The skill pipeline (:mod:`pipeline.skills`) builds R',
+agreement and the exact-model check from this face alone; no agent knows of skills.
 
 The agent's config is its structured-config dataclass (:attr:`Agent.schema`, registered
 with Hydra as ``agent/<name>_schema``); :func:`pipeline.core.config.structured` validates a
@@ -20,9 +22,6 @@ from typing import Any, Protocol
 import numpy as np
 
 from pipeline.arena.discretise import Discretiser
-from pipeline.skills.experience import Experience
-from pipeline.skills.predicate import Skill
-from pipeline.skills.rf import ExitRF
 
 
 @dataclass
@@ -59,25 +58,43 @@ class TrainJob:
 
 
 class QFunction(Protocol):
-    """A learned policy of M (or M') as the stages use it."""
+    """A learned policy of M (or M') as the stages and the skill pipeline use it."""
+
+    #: The discount it was learned with.
+    gamma: float
+    #: Its Q-table ``[S, A]`` over the agent's discrete states; None for an agent on raw
+    #: observations.
+    table: np.ndarray | None
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Greedy actions (n,) of raw observations (n, 11)."""
 
-    def exits(self, skill: Skill) -> ExitRF:
-        """R' of ``skill``: the skill and these Q-values, as the exit rules read them."""
+    def values(self, obs: np.ndarray) -> np.ndarray:
+        """Q-values (n, A) of raw observations (n, 11), float64, in the units of eq. 1."""
 
-    def agreement(
-        self, other: "QFunction", uniform: Experience, visits: Experience
-    ) -> dict[str, float]:
-        """``agreement_uniform`` / ``agreement_visited`` of greedy actions with ``other``.
 
-        ``uniform``: skill transitions of pi_M's experience (each state or observation once);
-        ``visits``: those of greedy pi_M's runs (one per visit). NaN where a set is empty.
-        """
+@dataclass(frozen=True, eq=False)
+class TableQ:
+    """The :class:`QFunction` of a Q-table over a discretisation.
 
-    def model_check(self, skill: Skill, exp: Experience, visits: Experience) -> dict[str, float]:
-        """The exact-model check of M' on a model of M estimated from ``exp`` ({} if none)."""
+    Attributes:
+        table: The Q-table ``[S, A]``.
+        disc: The discretisation its rows are indexed by.
+        gamma: The discount it was learned with.
+
+    """
+
+    table: np.ndarray
+    disc: Discretiser
+    gamma: float
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Greedy actions (ties: the lowest action index)."""
+        return np.argmax(self.table[self.disc(obs)], axis=1)
+
+    def values(self, obs: np.ndarray) -> np.ndarray:
+        """The table's rows of the discretised observations."""
+        return np.asarray(self.table[self.disc(obs)], dtype=np.float64)
 
 
 @dataclass
@@ -97,8 +114,6 @@ class Agent(Protocol):
 
     name: str
     schema: type
-    #: The arrays of ``skill_rf.npz`` (besides ``starts``) that :meth:`thaw` reads.
-    rf_arrays: tuple[str, ...]
     #: Modules the tracker process needs for :meth:`log_model`; it imports them while the
     #: stage runs, not at its end (:meth:`~pipeline.tracking.RunLogger.preload`).
     model_modules: tuple[str, ...]
@@ -107,16 +122,17 @@ class Agent(Protocol):
         """The validated config of ``cfg.agent`` (fails fast with a ``ValueError``)."""
 
     def model_file(self, stage: str) -> str:
-        """The model file the ``train`` or ``retrain`` stage writes."""
+        """The model file the ``train``, ``extract`` or ``retrain`` stage writes.
+
+        ``extract`` writes one only for an agent without discrete states: its R' is pi_M
+        itself (:mod:`pipeline.skills.kept`).
+        """
 
     def states(self, config: Any, n_sensors: int) -> Discretiser | None:
         """The discrete states experience is recorded in (None: raw observations only)."""
 
     def meta(self, config: Any, n_sensors: int) -> dict[str, Any]:
         """What an artefact of this agent records besides the run's config."""
-
-    def check_skill(self, config: Any, skill: Skill, n_sensors: int) -> None:
-        """Refuse a skill the agent cannot represent (``ValueError``), before any work."""
 
     def check_resume(self, checkpoint_dir: Path, resume: bool) -> None:
         """Refuse ``resume=true`` with nothing to resume in ``checkpoint_dir`` (``ValueError``)."""
@@ -127,22 +143,8 @@ class Agent(Protocol):
     def load(self, path: Path, stage: str) -> tuple[QFunction, dict[str, Any]]:
         """A model file and its meta (``FileNotFoundError`` naming ``stage`` to run)."""
 
-    def freeze(
-        self, q: QFunction, rf: ExitRF, exits: Experience, out_dir: Path, meta: dict[str, Any]
-    ) -> dict[str, np.ndarray]:
-        """Keep R' (``rf = q.exits(skill)``) for the retrain stage.
-
-        Returns the arrays for ``skill_rf.npz``; may write files of its own into ``out_dir``.
-        """
-
-    def thaw(
-        self, path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], skill: Skill
-    ) -> tuple[QFunction, dict[str, Any] | None]:
-        """R' as :meth:`freeze` kept it, and the meta of any file of its own it read.
-
-        ``path`` is ``skill_rf.npz``, read as ``arrays`` and ``meta``; the caller checks the
-        returned meta.
-        """
+    def save(self, q: QFunction, path: Path, meta: Mapping[str, Any]) -> None:
+        """Write ``q`` (one this agent made) as a model file at ``path`` with ``meta``."""
 
     def log_model(self, tracker: Any, out_dir: Path) -> None:
         """Log the model in ``out_dir`` to MLflow (a :class:`~pipeline.tracking.RunLogger`)."""

@@ -23,7 +23,9 @@ from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.robot import RobotSpec
 from pipeline.core.config import container
 from pipeline.core.io import load_npz
-from pipeline.skills.predicate import Skill
+from pipeline.skills.kept import kept_arrays, thaw
+from pipeline.skills.predicate import Skill, skill_states
+from pipeline.skills.rf import ExitRF
 
 #: Arena keys that do not change the arena (how many copies run side by side).
 _NOT_LAYOUT = ("copies",)
@@ -65,8 +67,9 @@ def parts(cfg: DictConfig) -> Parts:
     skill = Skill.from_dict(container(cfg.skill), robot.n_sensors)
     agent = registry.get(str(cfg.agent.name))
     config = agent.config(cfg.agent)
-    agent.check_skill(config, skill, robot.n_sensors)
     states = agent.states(config, robot.n_sensors)
+    if states is not None:
+        skill_states(skill, states)  # a skill the discretisation cannot express: refused
     return Parts(agent, config, states, skill, robot.n_actions, robot.n_sensors)
 
 
@@ -193,11 +196,11 @@ def load_pi_skill(p: Parts, cfg: DictConfig, rule: str, directory: str | Path) -
 
 def load_skill_rf(
     p: Parts, extract_dir: str | Path, expected: Mapping[str, Any]
-) -> tuple[QFunction, np.ndarray]:
-    """R' as the extract stage kept it (as a Q-function of M) and the start poses of M'."""
+) -> tuple[QFunction, ExitRF, np.ndarray]:
+    """pi_M and R' as the extract stage kept them, and the start poses of M'."""
     path = Path(extract_dir) / "skill_rf.npz"
-    meta, data = load_checked(path, expected, ("starts", *p.agent.rf_arrays))
-    q, own_meta = p.agent.thaw(path, data, meta, p.skill)
+    meta, data = load_checked(path, expected, ("starts", *kept_arrays(p.states)))
+    q, exits, own_meta = thaw(p.agent, path, data, meta, p.skill, p.states, p.n_actions)
     if own_meta is not None:
-        check_meta(own_meta, expected, path.parent / p.agent.model_file("retrain"))
-    return q, data["starts"]
+        check_meta(own_meta, expected, path.parent / p.agent.model_file("extract"))
+    return q, exits, data["starts"]

@@ -10,7 +10,7 @@ Rewards:
     episode of M at the light or the boundary) the exit reward of the chosen
     :class:`~pipeline.mdp.rules.ExitRule`, read off an :class:`~pipeline.skills.rf.ExitRF`:
     the Q-table of a tabular pi_M (:class:`~pipeline.skills.rf.TabularExits`) or the
-    frozen network of a DQN (:class:`~pipeline.agents.dqn.exits.NetSkillRF`).
+    Q-values of raw observations, a DQN's frozen network (:class:`~pipeline.skills.rf.ObsExits`).
 Episode end:
     *terminated* on leaving the skill (that is ``tau``) or at a terminal state of M;
     *truncated* at the universal time limit (``rf.max_steps`` ticks after the reset).

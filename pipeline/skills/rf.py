@@ -8,9 +8,10 @@ episode of M' and is paid by an :class:`~pipeline.mdp.rules.ExitRule` (``paper``
 
 :class:`ExitRF` is the observation-level face that :class:`~pipeline.skills.env.SkillEnv`
 pays with: the skill predicate plus the Q-values of M (an
-:class:`~pipeline.mdp.rules.ExitValues`). :class:`TabularExits` reads a Q-table through the
-discretisation; the DQN agent brings its frozen Q-network
-(:class:`pipeline.agents.dqn.exits.NetSkillRF`).
+:class:`~pipeline.mdp.rules.ExitValues`). :func:`exit_rf` builds it from any agent's
+:class:`~pipeline.agents.base.QFunction`: :class:`TabularExits` reads the Q-table of an
+agent with discrete states through its discretisation, :class:`ObsExits` the Q-values of
+raw observations (a DQN's network, frozen).
 """
 
 from dataclasses import dataclass
@@ -18,8 +19,10 @@ from typing import Protocol
 
 import numpy as np
 
+from pipeline.agents.base import QFunction
 from pipeline.arena.discretise import Discretiser
 from pipeline.mdp.rules import ExitRule, ExitValues
+from pipeline.skills.predicate import Skill, skill_states
 
 
 class ExitRF(ExitValues, Protocol):
@@ -134,3 +137,48 @@ class TabularExits:
     def value(self, obs: np.ndarray) -> np.ndarray:
         """``V_M`` of the discretised observations."""
         return self.rf.value(self.disc(obs))
+
+
+@dataclass(frozen=True, eq=False)
+class ObsExits:
+    """:class:`ExitRF` of Q-values on raw observations (an agent without discrete states).
+
+    The skill is its predicate itself (:meth:`~pipeline.skills.predicate.Skill.holds` on
+    the 11 sensor values, no discretisation); a rule reads ``Q(o, a)`` (``paper``) or
+    ``max_a' Q(o', a')`` (``exit_value``) of the frozen ``q``.
+    """
+
+    skill: Skill
+    q: QFunction
+    n_actions: int
+
+    @property
+    def gamma(self) -> float:
+        """The discount of M (and M')."""
+        return self.q.gamma
+
+    def in_skill(self, obs: np.ndarray) -> np.ndarray:
+        """Bool (n,): the skill predicate on raw observations."""
+        return self.skill.holds(obs)
+
+    def q_sa(self, obs: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``Q_M(o, a)`` per transition, in the units of eq. 1."""
+        a = np.asarray(a, dtype=np.int64)
+        return self.q.values(obs)[np.arange(len(a)), a]
+
+    def value(self, obs: np.ndarray) -> np.ndarray:
+        """``max_a Q_M(o, a)`` per observation, in the units of eq. 1."""
+        return self.q.values(obs).max(axis=1)
+
+
+def exit_rf(q: QFunction, skill: Skill, states: Discretiser | None, n_actions: int) -> ExitRF:
+    """R' of ``skill`` from pi_M's Q-values: its table on ``states``, or on observations.
+
+    Raises:
+        ValueError: if the skill cannot be expressed on ``states``
+            (:func:`~pipeline.skills.predicate.skill_states`).
+
+    """
+    if states is None:
+        return ObsExits(skill, q, n_actions)
+    return TabularExits(SkillRF.from_q(q.table, skill_states(skill, states), q.gamma), states)

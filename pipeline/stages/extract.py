@@ -6,10 +6,10 @@ and writes into ``out_dir``:
 
 * ``skill_rf.npz``: the observed exits (``exit_*``: poses, observations, ``s, a, r, s'`` and
   the reward of each rule) and ``starts``, the poses where pi_M was in the skill (starts of
-  M'), plus R' as the agent keeps it (:meth:`~pipeline.agents.base.Agent.freeze`; tabular:
+  M'), plus R' as :mod:`pipeline.skills.kept` keeps it (an agent with discrete states:
   ``skill``, ``q_exit``: eq. 3's ``Q_M(s, a)``, ``v``: the ``V_M`` that ``exit_value`` pays
   as ``r + gamma * V_M(s')``, ``exit_value`` and ``exit_count``: its per-``(s, a)`` mean and
-  count over the observed exits; DQN: the frozen network of pi_M as ``q_net.pt``);
+  count over the observed exits; the DQN: the frozen network of pi_M as ``q_net.pt``);
 * ``experience.npz``: every transition of the rollouts (the model of M is estimated from it);
 * ``skill_rf.png`` (the paper's Fig. 3) and ``metrics.json``.
 """
@@ -27,7 +27,8 @@ from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
 from pipeline.runtime.skill_inputs import arena_batch, load_pi_m, parts
 from pipeline.skills.experience import Experience, behaviour_policy, record_rollouts
 from pipeline.skills.figures import skill_rf_figure
-from pipeline.skills.rf import ExitRF
+from pipeline.skills.kept import freeze
+from pipeline.skills.rf import ExitRF, exit_rf
 
 log = logging.getLogger(__name__)
 
@@ -81,7 +82,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     out = Path(cfg.out_dir)
     meta = p.meta(cfg, train_dir=str(cfg.train_dir))
     pi_m = load_pi_m(p, cfg, cfg.train_dir)
-    rf = pi_m.exits(p.skill)
+    rf = exit_rf(pi_m, p.skill, p.states, p.n_actions)
     epsilon, episodes = float(cfg.rollout.epsilon), int(cfg.rollout.episodes)
     if not 0 <= epsilon <= 1 or episodes < 1:
         raise ValueError("rollout.epsilon must be in [0, 1] and rollout.episodes >= 1")
@@ -110,7 +111,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
         out / "skill_rf.npz",
         meta,
         starts=exp.pose[in_skill],
-        **p.agent.freeze(pi_m, rf, exits, out, meta),
+        **freeze(p.agent, pi_m, rf, exits, out, meta),
         **exits.arrays("exit_"),
         **{f"exit_reward_{rule}": value for rule, value in paid.items()},
     )

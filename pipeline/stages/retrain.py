@@ -57,12 +57,12 @@ def run(cfg: DictConfig) -> dict[str, float]:
     rule = exit_rule(str(cfg.rule))
     out = Path(cfg.out_dir)
     meta = p.meta(cfg, rule=rule.name, extract_dir=str(cfg.extract_dir))
-    pi_m, pool = load_skill_rf(p, cfg.extract_dir, meta)
+    pi_m, exits, pool = load_skill_rf(p, cfg.extract_dir, meta)
     name = f"{cfg.arena.name}/{cfg.agent.name}/{p.skill.name}/{rule}/seed {cfg.seed}"
     log.info("retraining %s on M': %d steps, %d start poses", name, p.config.total_steps, len(pool))
     batch = arena_batch(cfg)
     try:
-        env = SkillEnv(batch, pi_m.exits(p.skill), rule, pool)
+        env = SkillEnv(batch, exits, rule, pool)
         result = learn_on_skill(cfg, p, env, rule, meta)
         starts = env.sample_starts(np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes))
         learned = evaluate(env, result.q.act, starts, record=0)

@@ -61,8 +61,9 @@ from pipeline.runtime.skill_inputs import (
     parts,
 )
 from pipeline.skills.experience import Experience, record_rollouts
-from pipeline.skills.h2.checks import composite_policy
+from pipeline.skills.h2.checks import composite_policy, learned_agreement, model_check
 from pipeline.skills.h2.measures import H2Settings, exit_errors, exit_metrics, unit_measures
+from pipeline.skills.rf import exit_rf
 
 log = logging.getLogger(__name__)
 
@@ -106,7 +107,7 @@ def verify_metrics(cfg: DictConfig) -> tuple[dict[str, float], dict[str, np.ndar
     p = parts(cfg)
     settings = H2Settings(**container(cfg.h2))
     pi_m, exp, pi_skill, ref = load_inputs(p, cfg)
-    exits = pi_m.exits(p.skill)
+    exits = exit_rf(pi_m, p.skill, p.states, p.n_actions)
     in_skill = exits.in_skill
     batch = arena_batch(cfg)
     try:
@@ -151,13 +152,13 @@ def verify_metrics(cfg: DictConfig) -> tuple[dict[str, float], dict[str, np.ndar
     else:
         metrics["skill/states"] = float(len(np.unique(uniform.s)))
     for rule, pi in pi_skill.items():
-        for key, value in pi_m.agreement(pi, uniform, visits).items():
+        for key, value in learned_agreement(pi_m, pi, uniform, visits).items():
             metrics[f"skill/{rule}/{key}"] = value
         metrics[f"skill/{rule}/composite_success"] = float(composite[rule].success.mean())
-    exact = pi_m.model_check(p.skill, exp, visits)
+    exact = model_check(pi_m, p.skill, p.states, exp, visits)
     metrics.update({f"skill/exact/{key}": value for key, value in exact.items()})
     if ref is not None:
-        for key, value in pi_m.agreement(ref, uniform, visits).items():
+        for key, value in learned_agreement(pi_m, ref, uniform, visits).items():
             metrics[f"skill/baseline/{key}"] = value
     return {**metrics, **h2}, arrays
 

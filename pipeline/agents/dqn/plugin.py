@@ -2,9 +2,8 @@
 
 Model file ``q_net.pt`` (train, retrain; read by :func:`pipeline.agents.dqn.parts.load_q_net`):
 the selected network's state dict and ``meta``: the run's config record, the observation
-transform and the network shape (``n_obs``, ``n_actions``, ``hidden``). R' of a skill is
-the frozen network of pi_M, kept as the extract stage's own ``q_net.pt``
-(:class:`~pipeline.agents.dqn.exits.NetSkillRF`).
+transform and the network shape (``n_obs``, ``n_actions``, ``hidden``). The extract stage
+keeps R' of a skill as pi_M's network in a ``q_net.pt`` of its own (:meth:`DQNAgent.save`).
 """
 
 from collections.abc import Mapping
@@ -17,16 +16,12 @@ import torch
 from pipeline.agents.base import Trained, TrainJob
 from pipeline.agents.dqn.checkpoint import check_resume
 from pipeline.agents.dqn.config import DQNConfig
-from pipeline.agents.dqn.exits import NetSkillRF
 from pipeline.agents.dqn.loop import train_dqn
 from pipeline.agents.dqn.parts import Q_NET, load_q_net, net_policy, save_q_net
 from pipeline.arena.torchrl_env import ObsTransform
-from pipeline.skills.experience import Experience
-from pipeline.skills.h2.checks import policy_agreement_pair
-from pipeline.skills.predicate import Skill
 
-#: What the frozen network of R' keeps of its train stage's meta (the agent it was trained
-#: with, too: its reward scale).
+#: What a saved network keeps of the meta it was trained under, whatever the file's own meta
+#: (the agent it was trained with, too: its reward scale).
 NET_KEYS = ("obs_transform", "n_obs", "n_actions", "hidden", "agent")
 #: The MLflow model name of a logged network.
 MODEL_NAME = "q_net"
@@ -42,17 +37,20 @@ class NetQ:
         self.gamma, self.reward_scale = trained.gamma, trained.loss.reward_scale
         self.act = net_policy(net, self.transform)
 
-    def exits(self, skill: Skill) -> NetSkillRF:
-        """R' of ``skill``: this network, frozen."""
-        return NetSkillRF(skill, self.net, self.transform, self.gamma, self.reward_scale)
+    @property
+    def table(self) -> None:
+        """None: a DQN acts on raw observations."""
+        return None
 
-    def agreement(self, other: Any, uniform: Experience, visits: Experience) -> dict[str, float]:
-        """Greedy actions of the two policies over the skill observations."""
-        return policy_agreement_pair(self.act, other.act, uniform.obs, visits.obs)
+    def values(self, obs: np.ndarray) -> np.ndarray:
+        """``Q_theta`` of raw observations (n, 11) -> (n, A), in the units of eq. 1.
 
-    def model_check(self, skill: Skill, exp: Experience, visits: Experience) -> dict[str, float]:
-        """None: raw observations give no finite model of M."""
-        return {}
+        The network learned on ``reward * loss.reward_scale`` (``conf/agent/dqn.yaml``), so
+        its outputs are divided by that scale.
+        """
+        with torch.no_grad():
+            out = self.net(torch.from_numpy(self.transform(obs)))
+        return out.numpy().astype(np.float64) / self.reward_scale
 
 
 class DQNAgent:
@@ -60,7 +58,6 @@ class DQNAgent:
 
     name = "dqn"
     schema = DQNConfig
-    rf_arrays: tuple[str, ...] = ()
     #: MLflow's PyTorch flavour (it imports torch: 1.5-3 s); the network is plain torch.
     model_modules = ("mlflow.pytorch",)
 
@@ -79,9 +76,6 @@ class DQNAgent:
     def meta(self, config: DQNConfig, n_sensors: int) -> dict[str, Any]:
         """Nothing beyond the run's config."""
         return {}
-
-    def check_skill(self, config: DQNConfig, skill: Skill, n_sensors: int) -> None:
-        """Any skill predicate works on raw observations."""
 
     def check_resume(self, checkpoint_dir: Path, resume: bool) -> None:
         """``resume=true`` needs a checkpoint in ``checkpoint_dir``."""
@@ -125,23 +119,9 @@ class DQNAgent:
             raise ValueError(f"{path}: the network has {meta['n_actions']} actions")
         return NetQ(net, meta), meta
 
-    def freeze(
-        self, q: NetQ, rf: NetSkillRF, exits: Experience, out_dir: Path, meta: dict[str, Any]
-    ) -> dict[str, np.ndarray]:
-        """R' is pi_M's network: ``out_dir/q_net.pt`` under the extract stage's meta."""
-        save_q_net(out_dir / Q_NET, q.net, {**meta, **{k: q.meta[k] for k in NET_KEYS}})
-        return {}
-
-    def thaw(
-        self, path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], skill: Skill
-    ) -> tuple[NetQ, dict[str, Any]]:
-        """The frozen network beside ``skill_rf.npz``, and its meta."""
-        net_path = path.parent / Q_NET
-        if not net_path.is_file():
-            raise FileNotFoundError(
-                f"artefact {net_path} not found: run the extract stage with agent=dqn first"
-            )
-        return self.load(net_path, "extract")
+    def save(self, q: NetQ, path: Path, meta: Mapping[str, Any]) -> None:
+        """``q``'s network as a ``q_net.pt`` under ``meta`` (with its own :data:`NET_KEYS`)."""
+        save_q_net(path, q.net, {**meta, **{k: q.meta[k] for k in NET_KEYS}})
 
     def log_model(self, tracker: Any, out_dir: Path) -> None:
         """``q_net.pt`` as an MLflow PyTorch model (normalised observations -> Q-values).

@@ -1,9 +1,8 @@
 """The tabular agent (``agent=qlearning``): the paper's Q-learning over discretised sensors.
 
 Model files: ``q_table.npz`` (train) and ``q_skill.npz`` (retrain on M'), each the Q-table
-``q`` with the run's meta and its discretisation. R' of a skill is kept in the extract
-stage's ``skill_rf.npz`` as arrays (``skill``, ``q_exit``, ``v``, and the per-``(s, a)``
-``exit_value`` mean and count over the observed exits).
+``q`` with the run's meta and its discretisation. Its policies are
+:class:`~pipeline.agents.base.TableQ`.
 """
 
 import logging
@@ -13,17 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.agents.base import Trained, TrainJob
+from pipeline.agents.base import TableQ, Trained, TrainJob
 from pipeline.agents.common import validation_score
 from pipeline.agents.tabular.config import QLearningConfig
 from pipeline.agents.tabular.learner import Selector, TrainResult, learn, train_qlearning
-from pipeline.agents.tabular.policy import TabularQ
 from pipeline.arena.discretise import Discretiser
 from pipeline.core.io import load_npz, save_npz
-from pipeline.mdp.rules import EXIT_VALUE
-from pipeline.skills.experience import Experience
-from pipeline.skills.predicate import Skill, skill_states
-from pipeline.skills.rf import SkillRF, TabularExits
 
 log = logging.getLogger(__name__)
 
@@ -33,7 +27,6 @@ class TabularAgent:
 
     name = "qlearning"
     schema = QLearningConfig
-    rf_arrays = ("skill", "q_exit", "v")
     model_modules: tuple[str, ...] = ()
 
     def config(self, agent: Mapping[str, Any]) -> QLearningConfig:
@@ -57,10 +50,6 @@ class TabularAgent:
         """The discretisation, which every artefact records."""
         return {"discretisation": self.states(config, n_sensors).to_dict()}
 
-    def check_skill(self, config: QLearningConfig, skill: Skill, n_sensors: int) -> None:
-        """The skill must be expressible on the discretisation."""
-        skill_states(skill, self.states(config, n_sensors))
-
     def check_resume(self, checkpoint_dir: Path, resume: bool) -> None:
         """Q-learning runs do not checkpoint."""
         if resume:
@@ -70,11 +59,11 @@ class TabularAgent:
         """Q-learning in this process, or fed by Ray arena workers (``parallel.workers``)."""
         disc = self.states(job.config, job.env.robot.n_sensors)
         result = _learn(job, disc, np.random.default_rng(job.seed))
-        save_npz(job.out_dir / job.model_file, job.meta, q=result.q)
-        q = TabularQ(result.q, disc, job.config.gamma)
+        q = TableQ(result.q, disc, job.config.gamma)
+        self.save(q, job.out_dir / job.model_file, job.meta)
         return Trained(q, result.history, result.steps, result.selected_step, result.wall_s)
 
-    def load(self, path: Path, stage: str) -> tuple[TabularQ, dict[str, Any]]:
+    def load(self, path: Path, stage: str) -> tuple[TableQ, dict[str, Any]]:
         """A Q-table file (train or retrain) and its meta."""
         meta, arrays = load_npz(path)
         try:
@@ -88,39 +77,11 @@ class TabularAgent:
             raise ValueError(
                 f"{path}: q has shape {q.shape}, expected ({disc.n_states}, {n_actions})"
             )
-        return TabularQ(q, disc, float(meta["agent"]["gamma"])), meta
+        return TableQ(q, disc, float(meta["agent"]["gamma"])), meta
 
-    def freeze(
-        self,
-        q: TabularQ,
-        rf: TabularExits,
-        exits: Experience,
-        out_dir: Path,
-        meta: dict[str, Any],
-    ) -> dict[str, np.ndarray]:
-        """R' as arrays, with the per-``(s, a)`` exit_value mean over the observed exits."""
-        table = rf.rf
-        mean, count = table.exit_table(
-            EXIT_VALUE, exits.s, exits.a, exits.r, exits.s_next, exits.terminated
-        )
-        return {
-            "skill": table.skill,
-            "q_exit": table.q_exit,
-            "v": table.v,
-            "exit_value": mean,
-            "exit_count": count,
-        }
-
-    def thaw(
-        self, path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], skill: Skill
-    ) -> tuple[TabularQ, None]:
-        """R' from the arrays of ``skill_rf.npz`` at ``path`` (its skill states: the skill's)."""
-        disc = Discretiser.from_dict(meta["discretisation"])
-        kept = arrays["skill"].astype(bool)
-        if not np.array_equal(kept, skill_states(skill, disc)):
-            raise ValueError(f"{path}: its skill states differ from those of the configured skill")
-        rf = SkillRF(kept, arrays["q_exit"], arrays["v"], float(meta["agent"]["gamma"]))
-        return TabularQ(rf.q_exit, disc, rf.gamma, rf), None
+    def save(self, q: TableQ, path: Path, meta: Mapping[str, Any]) -> None:
+        """The Q-table as ``q`` in an ``.npz`` with ``meta``."""
+        save_npz(path, dict(meta), q=q.table)
 
     def log_model(self, tracker: Any, out_dir: Path) -> None:
         """Q-tables are logged as artefacts only."""

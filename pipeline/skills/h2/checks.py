@@ -1,21 +1,25 @@
 """Does pi_M' match pi_M on the skill? Learned agreement, composite policy, exact model.
 
-* **Learned agreement**: greedy actions of Q_M' (retrained on M') vs Q_M over skill states,
-  uniform (each skill state of pi_M's experience once) and visited (weighted by how often
-  greedy pi_M visits it on the evaluation starts).
+* **Learned agreement** (:func:`learned_agreement`): greedy actions of Q_M' (retrained on
+  M') vs Q_M over skill states, uniform (each skill state of pi_M's experience once) and
+  visited (weighted by how often greedy pi_M visits it on the evaluation starts); over skill
+  observations for an agent without discrete states.
 * **Composite policy**: pi_M' inside the skill, pi_M outside, run in M.
 * **Exact model**: the tabular model of M estimated from the experience
   (:func:`pipeline.mdp.estimate_mdp`) is solved, M' is built from it for both rules and
   solved too; agreement of the two optimal policies, and how stochastic the experience is.
   The same M' built from the *learned* Q_M instead of the model's Q* tells whether a
   disagreement of the learned pi_M' comes from M' or from Q_M itself (a Q_M that is not a
-  solution of M's Bellman equation is not reproduced by any exact M').
+  solution of M's Bellman equation is not reproduced by any exact M'). Only for an agent
+  with discrete states (:func:`model_check`).
 """
 
 from collections.abc import Callable
 
 import numpy as np
 
+from pipeline.agents.base import QFunction
+from pipeline.arena.discretise import Discretiser
 from pipeline.mdp import (
     RULES,
     FiniteMDP,
@@ -26,6 +30,7 @@ from pipeline.mdp import (
     skill_mdp,
 )
 from pipeline.skills.experience import Experience, Policy
+from pipeline.skills.predicate import Skill, skill_states
 
 
 def composite_policy(
@@ -193,3 +198,27 @@ def exact_check(
     out.update(bellman_gap(model, q_learned, q_star, exp, skill))
     out.update(stochasticity(exp, skill, n_actions))
     return out
+
+
+def learned_agreement(
+    q_a: QFunction, q_b: QFunction, uniform: Experience, visits: Experience
+) -> dict[str, float]:
+    """``agreement_uniform`` / ``agreement_visited`` of the greedy actions of two policies.
+
+    ``uniform``: skill transitions of pi_M's experience (each state or observation once);
+    ``visits``: those of greedy pi_M's runs (one per visit). On the Q-tables of agents with
+    discrete states (ties within the tolerance of :func:`pipeline.mdp.agreement` agree),
+    else on the actions of raw observations. NaN where a set is empty.
+    """
+    if q_a.table is not None and q_b.table is not None:
+        return agreement_pair(q_a.table, q_b.table, uniform.s, visits.s)
+    return policy_agreement_pair(q_a.act, q_b.act, uniform.obs, visits.obs)
+
+
+def model_check(
+    q: QFunction, skill: Skill, states: Discretiser | None, exp: Experience, visits: Experience
+) -> dict[str, float]:
+    """:func:`exact_check` of pi_M's Q-table on ``states``; {} for raw observations."""
+    if states is None or q.table is None:
+        return {}
+    return exact_check(exp, skill_states(skill, states), q.table, q.gamma, visits.s)
