@@ -19,7 +19,7 @@ from pipeline.agents.dqn.parts import NStep, load_dqn_policy
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import evaluate
 from pipeline.arena.torchrl_env import ArenaTorchEnv
-from pipeline.runtime.lifecycle import checkpoint_dir
+from pipeline.core.io import checkpoint_dir
 from pipeline.stages.train import build, eval_starts, run
 
 REPO = Path(__file__).resolve().parents[1]

@@ -23,8 +23,7 @@ import torch
 from mlflow.tracking import MlflowClient
 from support import TINY_DQN, TRAIN_OUTPUTS
 
-from pipeline.core.io import STAGE_RECORD, load_npz
-from pipeline.runtime.lifecycle import checkpoint_dir
+from pipeline.core.io import STAGE_RECORD, checkpoint_dir, load_npz
 
 pytestmark = [pytest.mark.slow, pytest.mark.faults]
 

@@ -98,6 +98,16 @@ def remove_stale(directory: str | Path, prefix: str = "") -> list[Path]:
     return found
 
 
+def checkpoint_dir(out_dir: str | Path) -> Path:
+    """Where an agent keeps the resumable state of a run into ``out_dir``: ``<out_dir>.checkpoint``.
+
+    Beside ``out_dir``, not in it: it survives a killed run (``resume=true`` reads it) and is
+    removed once the run's ``out_dir`` is swapped in.
+    """
+    out = Path(out_dir)
+    return out.with_name(f"{out.name}.checkpoint")
+
+
 def staging_dir(out: str | Path) -> Path:
     """Where this process stages ``out``: the sibling ``<out>.tmp-<host>-<pid>``.
 

@@ -8,7 +8,8 @@ Every stage job has the same life (docs/running.md, "Outputs"):
   directory beside ``out_dir`` (Hydra's run directory, with its ``.hydra/`` record and log)
   that is swapped in whole when the stage has finished; ``out_dir`` is therefore always
   the complete previous result or the complete new one, and what MLflow logs comes from
-  it. An agent's resumable state goes to :func:`checkpoint_dir`, beside ``out_dir`` too.
+  it. An agent's resumable state goes to :func:`~pipeline.core.io.checkpoint_dir`, beside
+  ``out_dir`` too.
 """
 
 import contextlib
@@ -32,7 +33,7 @@ from pipeline.core.config import (  # also registers the resolvers
     malformed_yaml,
     study_jobs_problem,
 )
-from pipeline.core.io import remove_stale, staging, staging_dir, swap_in
+from pipeline.core.io import checkpoint_dir, remove_stale, staging, staging_dir, swap_in
 from pipeline.runtime.schema import check_values  # also registers the config schemas with Hydra
 from pipeline.runtime.sweep import in_multirun, write_job_failure
 
@@ -156,16 +157,6 @@ def run_name(cfg: DictConfig, stage: str) -> str:
     return "-".join(parts) + (f"-seed{cfg.seed}" if "seed" in cfg else "")
 
 
-def checkpoint_dir(out_dir: str | Path) -> Path:
-    """Where an agent keeps the resumable state of a run into ``out_dir``: ``<out_dir>.checkpoint``.
-
-    Beside ``out_dir``, not in it: it survives a killed run (``resume=true`` reads it) and is
-    removed once the run's ``out_dir`` is swapped in.
-    """
-    out = Path(out_dir)
-    return out.with_name(f"{out.name}.checkpoint")
-
-
 def writing_to(cfg: DictConfig, directory: Path) -> DictConfig:
     """A copy of ``cfg`` whose ``out_dir`` is ``directory``."""
     staged = copy.deepcopy(cfg)
@@ -197,10 +188,11 @@ def tracked_stage(
     """``run`` inside one MLflow run (``cfg.tracking``), into a staged ``out_dir``.
 
     ``run`` gets ``cfg`` with ``out_dir`` pointing at the staging directory
-    (:func:`pipeline.core.io.staging`: an ``out_dir`` that is neither empty nor a stage's output
-    is refused before the MLflow run starts); when it returns, the directory is swapped in
-    (:func:`pipeline.core.io.swap_in`), the :func:`checkpoint_dir` is removed, and the MLflow run
-    logs the final ``out_dir``. The tracking store is checked before ``run`` starts (by
+    (:func:`pipeline.core.io.staging`: an ``out_dir`` that is neither empty nor a stage's
+    output is refused before the MLflow run starts); when it returns, the directory is
+    swapped in (:func:`pipeline.core.io.swap_in`), the
+    :func:`~pipeline.core.io.checkpoint_dir` is removed, and the MLflow run logs the final
+    ``out_dir``. The tracking store is checked before ``run`` starts (by
     :func:`~pipeline.tracking.tracked_run`), so a dead server stops the stage before any
     work; the run is tagged ``stage`` (and MLflow's source tags), named by :func:`run_name`
     and described by its headline (:mod:`pipeline.report.headlines`); it names the runs

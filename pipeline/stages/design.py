@@ -28,11 +28,11 @@ from omegaconf import DictConfig, OmegaConf
 
 from pipeline.arena.layout import Layout, LayoutError
 from pipeline.core.config import container
-from pipeline.core.io import load_json, save_json
+from pipeline.core.io import checkpoint_dir, load_json, save_json
 from pipeline.design.family import arena_spec, load_family, resolve_params, sample_layout
 from pipeline.design.scoring import score_train_dir, success_rate
 from pipeline.design.suite import Suite, build_suite
-from pipeline.runtime.lifecycle import checkpoint_dir, cli, run_or_exit, tracked_stage
+from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
 from pipeline.runtime.schema import ArenaSchema
 from pipeline.runtime.sweep import in_multirun
 from pipeline.stages.train import build, train_and_write

@@ -22,8 +22,8 @@ from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.evaluate import Evaluation, evaluate
 from pipeline.arena.figures import arena_figure, learning_curve_figure, trajectories_figure
 from pipeline.core.config import container
-from pipeline.core.io import save_csv, save_figure, save_json
-from pipeline.runtime.lifecycle import checkpoint_dir, cli, run_or_exit, tracked_stage
+from pipeline.core.io import checkpoint_dir, save_csv, save_figure, save_json
+from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
 from pipeline.runtime.sweep import write_job_summary
 
 log = logging.getLogger(__name__)
@@ -150,7 +150,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
 
     The run writes into a staging directory that replaces ``out_dir`` when it has finished
     (:func:`~pipeline.runtime.lifecycle.tracked_stage`); checkpoints go to
-    :func:`~pipeline.runtime.lifecycle.checkpoint_dir`, where ``resume=true`` finds them.
+    :func:`~pipeline.core.io.checkpoint_dir`, where ``resume=true`` finds them.
     """
     batch, agent, config = build(cfg)  # config, layout and RF errors stop us here
     checkpoints = checkpoint_dir(cfg.out_dir)
