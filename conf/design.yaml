@@ -33,7 +33,7 @@ eval:                        # the in-arena evaluation of train (conf/config.yam
 hydra:
   callbacks:
     design_report:           # after a search: the best layout, history, importance, table
-      _target_: pipeline.stages.design_report.DesignReport
+      _target_: pipeline.design.report.DesignReport
   run:
     dir: ${urf.staging:${out_dir}}
   sweep:

@@ -11,10 +11,10 @@ from support import run_module
 
 from pipeline.arena.layout import parse_layout
 from pipeline.core.io import load_json
+from pipeline.design.candidate import OBJECTIVE, UNUSABLE
 from pipeline.design.family import load_family, param_space
+from pipeline.design.report import trial_dirs
 from pipeline.design.search import load_study, suggest_layout
-from pipeline.stages.design import OBJECTIVE, UNUSABLE
-from pipeline.stages.design_report import trial_dirs
 
 TINY = [
     "suite=smoke",

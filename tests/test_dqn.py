@@ -16,11 +16,12 @@ from test_train_stage import cli
 from torchrl.envs.utils import check_env_specs
 
 from pipeline.agents.dqn.parts import NStep, load_dqn_policy
+from pipeline.agents.training import build, eval_starts
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import evaluate
 from pipeline.arena.torchrl_env import ArenaTorchEnv
 from pipeline.core.io import checkpoint_dir
-from pipeline.stages.train import build, eval_starts, run
+from pipeline.stages.train import run
 
 REPO = Path(__file__).resolve().parents[1]
 ARENAS = ["obstacles", "wall_hole", "corridor", "open"]

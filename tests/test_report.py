@@ -75,7 +75,7 @@ def test_a_missing_artefact_names_the_stage_to_run_and_writes_nothing(tmp_path):
 
 
 def test_transfer_refuses_policies_of_different_robots():
-    from pipeline.stages.transfer import same_robot
+    from pipeline.transfer.matrix import same_robot
 
     meta = {"robot": {"radius": 0.1}, "rf": {"k_min": 0.2}}
     other = {"robot": {"radius": 0.2}, "rf": {"k_min": 0.2}}

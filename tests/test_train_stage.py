@@ -143,7 +143,7 @@ def test_config_schema_refuses_wrong_types_and_unknown_keys(override, message):
     ],
 )
 def test_bad_values_are_refused_before_any_work(override, message):
-    from pipeline.stages.train import build
+    from pipeline.agents.training import build
 
     with pytest.raises(ValueError, match=message):
         build(compose_config(override))

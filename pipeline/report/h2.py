@@ -15,10 +15,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from omegaconf import DictConfig, OmegaConf
 
+from pipeline.arena.layout import load_layout
+from pipeline.core.config import CONF_DIR, container, load_group
 from pipeline.core.io import load_npz
 from pipeline.core.paths import retrain_dir, verify_dir
+from pipeline.mdp.rules import RULE_NAMES
 from pipeline.report.study import fmt, markdown_table, read_json
+from pipeline.skills.figures import exit_figure, loss_figure
 from pipeline.skills.h2.verdict import Thresholds, Unit, Verdict, decide
 
 #: pi_M of another seed inside the skill: judged like a rule, it shows what the criteria
@@ -225,3 +230,46 @@ def exit_reading(case: str, points: Mapping[str, tuple[np.ndarray, np.ndarray, n
         else:
             parts.append(f"{arena}: no exits")
     return f"**{case}**, R' where pi_M' loses most: " + "; ".join(parts) + "."
+
+
+def case_name(agent: str, skill: str, rule: str, skills: Any) -> str:
+    """``<agent>/<rule>`` (``<agent>/<skill>/<rule>`` when the study has several skills)."""
+    return f"{agent}/{rule}" if len(skills) == 1 else f"{agent}/{skill}/{rule}"
+
+
+def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
+    """The Hypothesis 2 verdict of every skill agent x skill x rule.
+
+    Returns the ``summary.json`` keys, the markdown and the figures of the large one-step
+    losses (file name -> figure), all read before anything is written.
+    """
+    s, root = cfg.study, Path(cfg.artifacts)
+    verify_cfg = OmegaConf.load(CONF_DIR / "verify.yaml")
+    th = Thresholds(**container(verify_cfg.verdict))
+    layouts = {a: load_layout(load_group("arena", a)) for a in s.arenas}
+    judged, readings, summary, figures = {}, [], {}, {}
+    for agent in s.skill_agents:
+        for skill in s.skills:
+            verified = read_verified(s, root, agent, skill)
+            for rule in (*RULE_NAMES, FLOOR):
+                case = case_name(agent, skill, rule, s.skills)
+                v, rows = judge(verified, root, agent, skill, rule, th)
+                judged[case] = v
+                summary.update(summary_keys(f"h2/{case}", v))
+                readings.append(reading(case, v, rows, th))
+            name = f"h2_losses_{agent}_{skill}.png"
+            visits = loss_visits(verified, [*RULE_NAMES, FLOOR])
+            large = float(verify_cfg.h2.loss_large)
+            title = f"{agent} / {skill}: skill visits of pi_M (seeds {list(s.seeds)})"
+            figures[name] = loss_figure(layouts, float(cfg.rf.k_min), visits, large, title)
+            readings.append(f"![large one-step losses, {agent} / {skill}]({name})")
+            points = exit_points(verified, RULE_NAMES, large)
+            for rule in RULE_NAMES:
+                case = case_name(agent, skill, rule, s.skills)
+                readings.append(exit_reading(case, {a: p[rule] for a, p in points.items()}))
+            name = f"h2_exits_{agent}_{skill}.png"
+            title = f"{agent} / {skill}: where pi_M' leaves the skill from its large losses"
+            figures[name] = exit_figure(layouts, float(cfg.rf.k_min), points, title)
+            readings.append(f"![R' at the exits of large losses, {agent} / {skill}]({name})")
+    text = "\n\n".join([verdict_table(judged), *readings])
+    return summary, text, figures

@@ -9,7 +9,7 @@ registry's business (:mod:`pipeline.agents.registry`); nothing here asks.
 """
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +23,9 @@ from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.robot import RobotSpec
 from pipeline.core.config import container
 from pipeline.core.io import load_npz
+from pipeline.mdp.rules import RULE_NAMES, exit_rule
+from pipeline.skills.experience import Experience
+from pipeline.skills.h2.unit import UnitPolicies
 from pipeline.skills.kept import kept_arrays, thaw
 from pipeline.skills.predicate import Skill, skill_states
 from pipeline.skills.rf import ExitRF
@@ -204,3 +207,31 @@ def load_skill_rf(
     if own_meta is not None:
         check_meta(own_meta, expected, path.parent / p.agent.model_file("extract"))
     return q, exits, data["starts"]
+
+
+def load_unit(p: Parts, cfg: DictConfig) -> UnitPolicies:
+    """pi_M, its experience, pi_M' per rule and the optional reference pi_M, all checked."""
+    pi_m = load_pi_m(p, cfg, cfg.train_dir)
+    path = Path(cfg.extract_dir) / "experience.npz"
+    _, data = load_checked(path, p.meta(cfg), tuple(f.name for f in fields(Experience)))
+    exp = Experience.from_arrays(data)
+    rules = list(cfg.retrain_dirs)
+    if not rules:
+        raise ValueError(f"retrain_dirs must map rules of {RULE_NAMES} to directories, got {rules}")
+    for rule in rules:
+        exit_rule(rule)  # an unknown rule: refused here
+    pi_skill = {rule: load_pi_skill(p, cfg, rule, cfg.retrain_dirs[rule]) for rule in rules}
+    return UnitPolicies(pi_m, exp, pi_skill, load_floor(p, cfg))
+
+
+def load_floor(p: Parts, cfg: DictConfig) -> QFunction | None:
+    """pi_M of another training seed (``reference_train_dir``, ``reference_seed``), or None."""
+    if not cfg.get("reference_train_dir"):
+        return None
+    seed = cfg.get("reference_seed")
+    if seed is None or int(seed) == int(cfg.seed):
+        raise ValueError(
+            "reference_train_dir needs reference_seed, the training seed of that pi_M "
+            f"(another one than seed={cfg.seed})"
+        )
+    return load_pi_m(p, cfg, cfg.reference_train_dir, seed=int(seed))

@@ -2,237 +2,41 @@
 
 ``python -m pipeline.stages.verify arena=obstacles skill=near_obstacle seed=0`` reads
 pi_M (the train stage's model in ``train_dir``), the experience of the extract stage
-(``extract_dir``) and pi_M' for each rule (``retrain_dirs``), and writes ``verify.json``
-(the metrics of :func:`verify_metrics`) and ``verify.md`` (a table) into ``out_dir``.
-
-Metrics (``skill/`` namespace; ``<rule>`` is ``paper`` or ``exit_value``):
-
-* ``skill/<rule>/agreement_uniform``, ``skill/<rule>/agreement_visited``: greedy actions of
-  pi_M' vs pi_M over the skill states of pi_M's experience, each once / weighted by greedy
-  pi_M's visits on the evaluation starts;
-* ``skill/<rule>/composite_success``: success in M of pi_M' inside the skill and pi_M
-  outside, beside ``skill/pi_m_success``, on the same ``eval.episodes`` starts;
-* ``skill/exact/<rule>/agreement_*``: the same agreements between the optimal policies of
-  the model of M estimated from the experience and of its M';
-  ``skill/exact/<rule>/learned_q_agreement_*``: pi_M vs the optimal policy of the model's M'
-  built from the learned Q_M; ``skill/exact/learned_vs_model_agreement_*``: pi_M vs the
-  model's optimal policy; ``skill/exact/bellman_residual`` and ``skill/exact/q_gap``: how far
-  Q_M is from solving the model; ``skill/exact/stochastic_pairs`` (share of observed
-  ``(s, a)`` with more than one successor), ``skill/exact/stochastic_transitions`` and
-  ``skill/exact/mixed_exit_pairs`` (skill pairs that both stay and leave);
-* ``skill/baseline/agreement_*`` (with ``reference_train_dir``, ``reference_seed``): pi_M vs
-  the pi_M of another training seed, the agreement that relearning M itself reaches;
-* against the simulator (:func:`~pipeline.skills.h2.measures.unit_measures`, settings ``h2``), per
-  policy (each rule, and ``floor``: the reference pi_M inside the skill):
-  ``skill/<policy>/{a1,t5,mean_loss}`` (one-step losses on pi_M's skill visits) and the
-  paired composite ``skill/<policy>/{paired_success,paired_return,d_success,d_return,
-  mcnemar_*,boundary_exits,timeouts}``; ``skill/h2/*`` pi_M's own. Per start and per visit
-  in ``h2.npz``;
-* R' where pi_M' loses most (:func:`~pipeline.skills.h2.measures.exit_errors`): from each visit
-  with a one-step loss above ``h2.loss_large``, pi_M' runs in M' to its exit;
-  ``skill/<rule>/{large_loss_exits,exit_error_median,exit_overpaid}`` (R' paid there minus
-  the exit's value to pi_M by rollout: median, share above 1); the exits in ``h2.npz``
-  (``exit_pose_<rule>``, ``exit_paid_<rule>``, ``exit_worth_<rule>``).
-
-:func:`verify_metrics` is the hook for experiment tracking: it returns the metrics dict.
+(``extract_dir``) and pi_M' for each rule (``retrain_dirs``), optionally the pi_M of another
+seed (``reference_train_dir``, ``reference_seed``: the noise floor), and writes into
+``out_dir``: ``verify.json`` (every ``skill/*`` metric: :mod:`pipeline.skills.h2.unit`),
+``verify.md`` (a table) and ``h2.npz`` (the per-start and per-visit arrays).
 """
 
 import logging
-import math
-from dataclasses import fields
 from pathlib import Path
 
 import hydra
-import numpy as np
 from omegaconf import DictConfig
 
-from pipeline.agents.base import QFunction
-from pipeline.arena.evaluate import evaluate
 from pipeline.core.config import container
 from pipeline.core.io import atomic_path, save_json, save_npz
-from pipeline.mdp.rules import RULE_NAMES, exit_rule
 from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
-from pipeline.runtime.skill_inputs import (
-    Parts,
-    arena_batch,
-    load_checked,
-    load_pi_m,
-    load_pi_skill,
-    parts,
-)
-from pipeline.skills.experience import Experience, record_rollouts
-from pipeline.skills.h2.checks import composite_policy, learned_agreement, model_check
-from pipeline.skills.h2.measures import H2Settings, exit_errors, exit_metrics, unit_measures
-from pipeline.skills.rf import exit_rf
+from pipeline.runtime.skill_inputs import arena_batch, load_unit, parts
+from pipeline.skills.h2.measures import H2Settings
+from pipeline.skills.h2.unit import markdown, unit_metrics
 
 log = logging.getLogger(__name__)
 
 
-def load_inputs(
-    p: Parts, cfg: DictConfig
-) -> tuple[QFunction, Experience, dict[str, QFunction], QFunction | None]:
-    """pi_M, its experience, pi_M' per rule and the optional reference pi_M, all checked."""
-    pi_m = load_pi_m(p, cfg, cfg.train_dir)
-    path = Path(cfg.extract_dir) / "experience.npz"
-    _, data = load_checked(path, p.meta(cfg), tuple(f.name for f in fields(Experience)))
-    exp = Experience.from_arrays(data)
-    rules = list(cfg.retrain_dirs)
-    if not rules:
-        raise ValueError(f"retrain_dirs must map rules of {RULE_NAMES} to directories, got {rules}")
-    for rule in rules:
-        exit_rule(rule)  # an unknown rule: refused here
-    pi_skill = {rule: load_pi_skill(p, cfg, rule, cfg.retrain_dirs[rule]) for rule in rules}
-    return pi_m, exp, pi_skill, load_floor(p, cfg)
-
-
-def load_floor(p: Parts, cfg: DictConfig) -> QFunction | None:
-    """pi_M of another training seed (``reference_train_dir``, ``reference_seed``), or None."""
-    if not cfg.get("reference_train_dir"):
-        return None
-    seed = cfg.get("reference_seed")
-    if seed is None or int(seed) == int(cfg.seed):
-        raise ValueError(
-            "reference_train_dir needs reference_seed, the training seed of that pi_M "
-            f"(another one than seed={cfg.seed})"
-        )
-    return load_pi_m(p, cfg, cfg.reference_train_dir, seed=int(seed))
-
-
-def verify_metrics(cfg: DictConfig) -> tuple[dict[str, float], dict[str, np.ndarray]]:
-    """Every ``skill/*`` metric of one arena x skill (the hook for experiment tracking).
-
-    Also returns the per-start and per-visit arrays of the Hypothesis 2 measures
-    (:func:`~pipeline.skills.h2.measures.unit_measures`; ``h2.npz``).
-    """
-    p = parts(cfg)
-    settings = H2Settings(**container(cfg.h2))
-    pi_m, exp, pi_skill, ref = load_inputs(p, cfg)
-    exits = exit_rf(pi_m, p.skill, p.states, p.n_actions)
-    in_skill = exits.in_skill
-    batch = arena_batch(cfg)
-    try:
-        rng = np.random.default_rng(cfg.eval.seed)
-        starts = batch.sample_starts(rng, int(cfg.eval.episodes))
-        greedy_exp, greedy_ev = record_rollouts(batch, p.states, pi_m.act, starts)
-        composite = {
-            rule: evaluate(batch, composite_policy(in_skill, pi.act, pi_m.act), starts, record=0)
-            for rule, pi in pi_skill.items()
-        }
-        inside = {rule: pi.act for rule, pi in pi_skill.items()}
-        if ref is not None:
-            inside["floor"] = ref.act
-        h2, arrays = unit_measures(
-            batch,
-            pi_m.act,
-            inside,
-            in_skill,
-            batch.sample_starts(rng, settings.starts),
-            settings,
-            p.config.gamma,
-            rng,
-        )
-        for rule, pi in pi_skill.items():
-            large = arrays[f"loss_{rule}"] > settings.loss_large
-            found = exit_errors(
-                batch, exits, exit_rule(rule), pi_m.act, pi.act,
-                arrays["visit_pose"][large], arrays["visit_t"][large], p.config.gamma,
-            )  # fmt: skip
-            arrays.update({f"{key}_{rule}": v for key, v in found.items()})
-            h2.update(exit_metrics(rule, found))
-    finally:
-        batch.close()
-    uniform, visits = (e.select(in_skill(e.obs)) for e in (exp, greedy_exp))
-    metrics = {
-        "skill/pi_m_success": float(greedy_ev.success.mean()),
-        "skill/pi_m_visit_fraction": float(len(visits) / max(len(greedy_exp), 1)),
-        "skill/experience_steps": float(len(exp)),
-    }
-    if p.states is None:
-        metrics["skill/observations"] = float(len(uniform))
-    else:
-        metrics["skill/states"] = float(len(np.unique(uniform.s)))
-    for rule, pi in pi_skill.items():
-        for key, value in learned_agreement(pi_m, pi, uniform, visits).items():
-            metrics[f"skill/{rule}/{key}"] = value
-        metrics[f"skill/{rule}/composite_success"] = float(composite[rule].success.mean())
-    exact = model_check(pi_m, p.skill, p.states, exp, visits)
-    metrics.update({f"skill/exact/{key}": value for key, value in exact.items()})
-    if ref is not None:
-        for key, value in learned_agreement(pi_m, ref, uniform, visits).items():
-            metrics[f"skill/baseline/{key}"] = value
-    return {**metrics, **h2}, arrays
-
-
-def _cell(value: float) -> str:
-    return "–" if value is None or math.isnan(value) else f"{value:.3f}"
-
-
-def markdown(metrics: dict[str, float], title: str) -> str:
-    """``verify.md``: one row per rule, learned and exact figures side by side."""
-    rules = [r for r in RULE_NAMES if f"skill/{r}/agreement_visited" in metrics]
-    get = metrics.get
-    lines = [
-        f"# {title}",
-        "",
-        "| rule | agreement uniform | agreement visited | composite success | pi_M success "
-        "| exact agreement uniform | exact agreement visited | exact M' from Q_M, visited |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for rule in rules:
-        cells = [
-            get(f"skill/{rule}/agreement_uniform"),
-            get(f"skill/{rule}/agreement_visited"),
-            get(f"skill/{rule}/composite_success"),
-            get("skill/pi_m_success"),
-            get(f"skill/exact/{rule}/agreement_uniform"),
-            get(f"skill/exact/{rule}/agreement_visited"),
-            get(f"skill/exact/{rule}/learned_q_agreement_visited"),
-        ]
-        lines.append(f"| {rule} | " + " | ".join(_cell(c) for c in cells) + " |")
-    if "skill/states" in metrics:
-        seen = f"skill states in pi_M's experience: {int(get('skill/states'))}"
-    else:
-        seen = f"skill observations in pi_M's experience: {int(get('skill/observations'))}"
-    lines += [
-        "",
-        f"- {seen} ({int(get('skill/experience_steps'))} transitions); greedy pi_M spends "
-        f"{get('skill/pi_m_visit_fraction'):.0%} of its steps in the skill",
-    ]
-    if "skill/exact/stochastic_pairs" not in metrics:
-        lines.append(
-            "- no exact-model check: the neural agent has no discrete states to build a "
-            "model of M on"
-        )
-    else:
-        lines += exact_notes(metrics)
-    if "skill/baseline/agreement_visited" in metrics:
-        lines.append(
-            "- baseline, pi_M vs pi_M of another training seed: "
-            f"{_cell(get('skill/baseline/agreement_uniform'))} uniform, "
-            f"{_cell(get('skill/baseline/agreement_visited'))} visited"
-        )
-    return "\n".join(lines + [""])
-
-
-def exact_notes(metrics: dict[str, float]) -> list[str]:
-    """The lines of ``verify.md`` on the exact-model check (tabular agents)."""
-    get = metrics.get
-    return [
-        f"- stochastic (s, a) pairs (more than one successor): "
-        f"{get('skill/exact/stochastic_pairs'):.1%} of pairs, "
-        f"{get('skill/exact/stochastic_transitions'):.1%} of transitions; skill pairs "
-        f"that both stay and leave: {get('skill/exact/mixed_exit_pairs'):.1%}",
-        f"- pi_M vs the estimated model's optimal policy: "
-        f"{_cell(get('skill/exact/learned_vs_model_agreement_uniform'))} uniform, "
-        f"{_cell(get('skill/exact/learned_vs_model_agreement_visited'))} visited; Q_M on skill "
-        f"transitions: Bellman residual {get('skill/exact/bellman_residual'):.2f}, "
-        f"Q_M - Q* {get('skill/exact/q_gap'):+.2f}",
-    ]
-
-
 def run(cfg: DictConfig) -> dict[str, float]:
     """Compute, write and return the metrics of one arena x skill."""
-    metrics, arrays = verify_metrics(cfg)
+    p = parts(cfg)
+    settings = H2Settings(**container(cfg.h2))
+    policies = load_unit(p, cfg)
+    batch = arena_batch(cfg)
+    try:
+        evaluation = (int(cfg.eval.seed), int(cfg.eval.episodes))
+        metrics, arrays = unit_metrics(
+            batch, p.skill, p.states, policies, settings, p.config.gamma, evaluation
+        )
+    finally:
+        batch.close()
     out = Path(cfg.out_dir)
     save_npz(out / "h2.npz", {"seed": int(cfg.seed), "arena": cfg.arena.name}, **arrays)
     title = (
