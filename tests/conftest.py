@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import pipeline  # noqa: F401  (registers the Gymnasium ids)
-import pipeline.runtime.schema  # noqa: F401  (registers the config schemas)
 
 
 @pytest.fixture

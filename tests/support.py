@@ -18,9 +18,9 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-import pipeline.runtime.schema  # noqa: F401  (registers the config schemas)
 from pipeline.arena.layout import LayoutError
 from pipeline.core.config import CONF_DIR
+from pipeline.runtime.schema import register
 
 ARENA_IDS = ["urf/Obstacles-v0", "urf/WallHole-v0", "urf/Corridor-v0", "urf/Open-v0"]
 
@@ -56,6 +56,7 @@ TINY_DQN = [
 
 def compose_config(*overrides: str, config_name: str = "config"):
     """A stage's Hydra config (``conf/<config_name>.yaml``) with ``overrides``, as it sees it."""
+    register()  # as every stage main does before Hydra composes its config
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         return compose(config_name, overrides=list(overrides))
 

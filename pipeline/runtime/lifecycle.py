@@ -25,6 +25,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any, TypeVar
 
+import hydra
 from hydra.errors import CompactHydraException
 from omegaconf import DictConfig, OmegaConf
 
@@ -34,11 +35,22 @@ from pipeline.core.config import (  # also registers the resolvers
     study_jobs_problem,
 )
 from pipeline.core.io import checkpoint_dir, remove_stale, staging, staging_dir, swap_in
-from pipeline.runtime.schema import check_values  # also registers the config schemas with Hydra
+from pipeline.runtime.schema import check_values, register
 from pipeline.runtime.sweep import in_multirun, write_job_failure
 
 T = TypeVar("T")
 log = logging.getLogger(__name__)
+
+
+def stage_main(config_name: str) -> Callable[[Callable[[DictConfig], Any]], Any]:
+    """``hydra.main`` of a stage in ``pipeline/stages/`` on ``conf/<config_name>.yaml``.
+
+    The config schemas are stored in Hydra's ConfigStore first
+    (:func:`~pipeline.runtime.schema.register`): the stage's config is composed against them,
+    in this process or in a Ray worker that imports the stage to run one of its jobs.
+    """
+    register()
+    return hydra.main(config_path="../../conf", config_name=config_name, version_base="1.3")
 
 
 def cli(main: Callable[[], Any]) -> None:

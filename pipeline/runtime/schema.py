@@ -6,7 +6,8 @@ own constructors (the agents' config dataclasses, :class:`~pipeline.rewards.univ
 :func:`~pipeline.arena.layout.validate_layout`, ...), which the train stage builds before
 Ray or MLflow start.
 
-Imported for its side effect: :func:`register` stores the schemas in Hydra's ConfigStore
+:func:`register` stores the schemas in Hydra's ConfigStore (every stage main calls it, through
+:func:`~pipeline.runtime.lifecycle.stage_main`, before Hydra composes its config)
 (``<stage>_schema`` for each stage's primary config — ``config_schema`` is train's —, and
 ``agent_<name>_schema`` for each built-in agent: its own config dataclass, declared once in
 its package; ``conf/agent/<name>.yaml`` names it as ``/agent_<name>_schema@_here_``, so
@@ -301,6 +302,3 @@ def design_family(name: str) -> dict[str, Any]:
 
     params = param_space(load_family(name)).values()
     return {"family": name, "layout": {p.name: p.default for p in params}}
-
-
-register()

@@ -19,7 +19,6 @@ job (stage ``design``), the jobs of a search under one parent run.
 
 import logging
 
-import hydra
 from omegaconf import DictConfig
 
 from pipeline.arena.layout import LayoutError
@@ -27,7 +26,7 @@ from pipeline.core.config import container
 from pipeline.design.candidate import UNUSABLE, candidate, design_job, with_arena
 from pipeline.design.family import arena_spec
 from pipeline.design.suite import build_suite
-from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
 from pipeline.runtime.sweep import in_multirun
 
 log = logging.getLogger(__name__)
@@ -47,7 +46,7 @@ def run(cfg: DictConfig) -> float:
     return tracked_stage(lambda c: design_job(c, layout, params, suite), "design")(job)
 
 
-@hydra.main(config_path="../../conf", config_name="design", version_base="1.3")
+@stage_main("design")
 def main(cfg: DictConfig) -> float:
     """Hydra entry point; returns the objective (the suite success rate) for the sweeper."""
     return run_or_exit(run, cfg)

@@ -17,12 +17,11 @@ and writes into ``out_dir``:
 import logging
 from pathlib import Path
 
-import hydra
 import numpy as np
 from omegaconf import DictConfig
 
 from pipeline.core.io import save_figure, save_json, save_npz
-from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
 from pipeline.runtime.skill_inputs import arena_batch, load_pi_m, parts
 from pipeline.skills.exits import exit_rewards, exits_of, extract_metrics
 from pipeline.skills.experience import behaviour_policy, record_rollouts
@@ -91,7 +90,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     return metrics
 
 
-@hydra.main(config_path="../../conf", config_name="extract", version_base="1.3")
+@stage_main("extract")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     run_or_exit(tracked_stage(run, "extract"), cfg)

@@ -9,11 +9,10 @@ Reads the artefacts of the study (``conf/study.yaml``) and writes into ``out_dir
 artefact names the stage to run.
 """
 
-import hydra
 from omegaconf import DictConfig
 
 from pipeline.report.index import write_report
-from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
 
 
 def run(cfg: DictConfig) -> dict:
@@ -21,7 +20,7 @@ def run(cfg: DictConfig) -> dict:
     return write_report(cfg)
 
 
-@hydra.main(config_path="../../conf", config_name="report", version_base="1.3")
+@stage_main("report")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     run_or_exit(tracked_stage(run, "report", "summary.json"), cfg)

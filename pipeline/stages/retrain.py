@@ -14,7 +14,6 @@ import logging
 from pathlib import Path
 from typing import Any
 
-import hydra
 import numpy as np
 from omegaconf import DictConfig
 
@@ -23,7 +22,7 @@ from pipeline.arena.evaluate import evaluate
 from pipeline.core.config import container
 from pipeline.core.io import save_csv, save_json
 from pipeline.mdp.rules import ExitRule, exit_rule
-from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
 from pipeline.runtime.skill_inputs import Parts, arena_batch, load_skill_rf, parts
 from pipeline.skills.env import SkillEnv
 
@@ -92,7 +91,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     return metrics
 
 
-@hydra.main(config_path="../../conf", config_name="retrain", version_base="1.3")
+@stage_main("retrain")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     run_or_exit(tracked_stage(run, "retrain"), cfg)

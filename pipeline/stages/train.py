@@ -9,12 +9,11 @@ its discretisation; ``q_net.pt`` of the DQN: see :mod:`pipeline.agents.registry`
 
 import logging
 
-import hydra
 from omegaconf import DictConfig
 
 from pipeline.agents.training import build, train_and_write
 from pipeline.core.io import checkpoint_dir
-from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
 from pipeline.runtime.sweep import write_job_summary
 
 log = logging.getLogger(__name__)
@@ -39,7 +38,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     return metrics
 
 
-@hydra.main(config_path="../../conf", config_name="config", version_base="1.3")
+@stage_main("config")
 def main(cfg: DictConfig) -> float:
     """Hydra entry point; returns ``eval/success_rate`` (for sweeps)."""
     return run_or_exit(run, cfg)["eval/success_rate"]

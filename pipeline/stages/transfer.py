@@ -19,13 +19,12 @@ Writes into ``out_dir``:
 from pathlib import Path
 from typing import Any
 
-import hydra
 from omegaconf import DictConfig
 
 from pipeline.arena.figures import transfer_figure
 from pipeline.core.config import structured
 from pipeline.core.io import save_csv, save_figure, save_json, save_npz
-from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
 from pipeline.transfer.matrix import (
     evaluate_policies,
     flat_metrics,
@@ -74,7 +73,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     return matrix
 
 
-@hydra.main(config_path="../../conf", config_name="transfer", version_base="1.3")
+@stage_main("transfer")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     run_or_exit(tracked_stage(run, "transfer"), cfg)

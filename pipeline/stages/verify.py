@@ -11,12 +11,11 @@ seed (``reference_train_dir``, ``reference_seed``: the noise floor), and writes 
 import logging
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
 from pipeline.core.config import container
 from pipeline.core.io import atomic_path, save_json, save_npz
-from pipeline.runtime.lifecycle import cli, run_or_exit, tracked_stage
+from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
 from pipeline.runtime.skill_inputs import arena_batch, load_unit, parts
 from pipeline.skills.h2.measures import H2Settings
 from pipeline.skills.h2.unit import markdown, unit_metrics
@@ -49,7 +48,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
     return metrics
 
 
-@hydra.main(config_path="../../conf", config_name="verify", version_base="1.3")
+@stage_main("verify")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     run_or_exit(tracked_stage(run, "verify", "verify.json"), cfg)
