@@ -1,7 +1,8 @@
 # The study end to end: `dvc repro` (what it runs: conf/study.yaml; parameters: conf/).
 # Every stage is a `python -m pipeline.stages.<name>` Hydra app; its params are the conf/
 # files it composes (DVC only watches them; conf/ stays the one source of truth) and its
-# deps the code it runs and the artefacts it reads. Paths: pipeline/core/paths.py. The train,
+# deps the code it runs (generated from the import graph: python -m pipeline.runtime.deps)
+# and the artefacts it reads. Paths: pipeline/core/paths.py. The train,
 # extract, retrain and verify stages are Hydra multiruns over the units of a group (an arena;
 # an arena, agent and skill): conf/study_jobs/<stage>.yaml sweeps the seeds (and agents,
 # rules) of conf/study.yaml, and each job writes its unit's own directory inside the stage's
@@ -21,18 +22,42 @@ stages:
       'out_dir=artifacts/train/${item.arena}/\${agent.name}-seed\${seed}'
       hydra.sweep.dir=runs/study/train/${item.arena}
     deps:                    # the code of a stage that runs an agent (pipeline/agents: the plugins)
-      - pipeline/stages/train.py
-      - pipeline/runtime/lifecycle.py
+      - pipeline/__init__.py
       - pipeline/agents
       - pipeline/arena
-      - pipeline/skills          # the agents' skill RF hooks
-      - pipeline/mdp
-      - pipeline/core/parallel.py
-      - pipeline/rewards/universal.py
-      - pipeline/arena/figures.py
+      - pipeline/core
+      - pipeline/design/__init__.py
+      - pipeline/design/family.py
+      - pipeline/design/generators.py
+      - pipeline/design/reach.py
+      - pipeline/mdp/__init__.py
+      - pipeline/mdp/_matrix.py
+      - pipeline/mdp/estimate.py
+      - pipeline/mdp/finite.py
+      - pipeline/mdp/rules.py
+      - pipeline/mdp/skill.py
+      - pipeline/report/__init__.py
+      - pipeline/report/headlines.py
+      - pipeline/rewards
+      - pipeline/runtime/__init__.py
+      - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
-      - pipeline/core/config.py
-      - pipeline/core/io.py
+      - pipeline/runtime/sweep.py
+      - pipeline/skills/__init__.py
+      - pipeline/skills/env.py
+      - pipeline/skills/experience.py
+      - pipeline/skills/h2/__init__.py
+      - pipeline/skills/h2/checks.py
+      - pipeline/skills/h2/measures.py
+      - pipeline/skills/h2/oracle.py
+      - pipeline/skills/h2/verdict.py
+      - pipeline/skills/predicate.py
+      - pipeline/skills/rf.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/train.py
+      - pipeline/tracking
+      - pipeline/transfer/__init__.py
+      - pipeline/transfer/order.py
       - conf/agent               # every agent of the study (a file per agent)
       - conf/study_jobs/train.yaml
     params:
@@ -60,15 +85,40 @@ stages:
       'out_dir=artifacts/extract/${item.arena}-${item.agent}-${item.skill}/seed\${seed}'
       hydra.sweep.dir=runs/study/extract/${item.arena}-${item.agent}-${item.skill}
     deps:
-      - pipeline/stages/extract.py
-      - pipeline/runtime/skill_inputs.py
+      - pipeline/__init__.py
+      - pipeline/agents/__init__.py
+      - pipeline/agents/base.py
+      - pipeline/agents/common.py
+      - pipeline/agents/dqn
+      - pipeline/agents/learner_config.py
+      - pipeline/agents/registry.py
+      - pipeline/agents/tabular
+      - pipeline/arena
+      - pipeline/core
+      - pipeline/design/__init__.py
+      - pipeline/design/family.py
+      - pipeline/design/generators.py
+      - pipeline/design/reach.py
+      - pipeline/mdp/__init__.py
+      - pipeline/mdp/_matrix.py
+      - pipeline/mdp/estimate.py
+      - pipeline/mdp/finite.py
+      - pipeline/mdp/rules.py
+      - pipeline/mdp/skill.py
+      - pipeline/report/__init__.py
+      - pipeline/report/headlines.py
+      - pipeline/rewards
+      - pipeline/runtime/__init__.py
       - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
-      - pipeline/core/config.py
+      - pipeline/runtime/skill_inputs.py
+      - pipeline/runtime/sweep.py
       - pipeline/skills
-      - pipeline/mdp
-      - pipeline/agents
-      - pipeline/arena
+      - pipeline/stages/__init__.py
+      - pipeline/stages/extract.py
+      - pipeline/tracking
+      - pipeline/transfer/__init__.py
+      - pipeline/transfer/order.py
       - conf/study_jobs/extract.yaml
       - artifacts/train/${item.arena}
     params:
@@ -98,15 +148,46 @@ stages:
       'out_dir=artifacts/retrain/${item.arena}-${item.agent}-${item.skill}/\${rule}-seed\${seed}'
       hydra.sweep.dir=runs/study/retrain/${item.arena}-${item.agent}-${item.skill}
     deps:
-      - pipeline/stages/retrain.py
-      - pipeline/runtime/skill_inputs.py
+      - pipeline/__init__.py
+      - pipeline/agents/__init__.py
+      - pipeline/agents/base.py
+      - pipeline/agents/common.py
+      - pipeline/agents/dqn
+      - pipeline/agents/learner_config.py
+      - pipeline/agents/registry.py
+      - pipeline/agents/tabular
+      - pipeline/arena
+      - pipeline/core
+      - pipeline/design/__init__.py
+      - pipeline/design/family.py
+      - pipeline/design/generators.py
+      - pipeline/design/reach.py
+      - pipeline/mdp/__init__.py
+      - pipeline/mdp/_matrix.py
+      - pipeline/mdp/estimate.py
+      - pipeline/mdp/finite.py
+      - pipeline/mdp/rules.py
+      - pipeline/mdp/skill.py
+      - pipeline/report/__init__.py
+      - pipeline/report/headlines.py
+      - pipeline/rewards
+      - pipeline/runtime/__init__.py
       - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
-      - pipeline/core/config.py
-      - pipeline/skills
-      - pipeline/mdp
-      - pipeline/agents
-      - pipeline/arena
+      - pipeline/runtime/skill_inputs.py
+      - pipeline/runtime/sweep.py
+      - pipeline/skills/__init__.py
+      - pipeline/skills/env.py
+      - pipeline/skills/experience.py
+      - pipeline/skills/h2
+      - pipeline/skills/kept.py
+      - pipeline/skills/predicate.py
+      - pipeline/skills/rf.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/retrain.py
+      - pipeline/tracking
+      - pipeline/transfer/__init__.py
+      - pipeline/transfer/order.py
       - conf/retrain_agent        # the budget on M' of agents that have one (dqn)
       - conf/study_jobs/retrain.yaml
       - artifacts/extract/${item.arena}-${item.agent}-${item.skill}
@@ -141,15 +222,46 @@ stages:
       'out_dir=artifacts/verify/${item.arena}-${item.agent}-${item.skill}/seed\${seed}'
       hydra.sweep.dir=runs/study/verify/${item.arena}-${item.agent}-${item.skill}
     deps:
-      - pipeline/stages/verify.py
-      - pipeline/runtime/skill_inputs.py
+      - pipeline/__init__.py
+      - pipeline/agents/__init__.py
+      - pipeline/agents/base.py
+      - pipeline/agents/common.py
+      - pipeline/agents/dqn
+      - pipeline/agents/learner_config.py
+      - pipeline/agents/registry.py
+      - pipeline/agents/tabular
+      - pipeline/arena
+      - pipeline/core
+      - pipeline/design/__init__.py
+      - pipeline/design/family.py
+      - pipeline/design/generators.py
+      - pipeline/design/reach.py
+      - pipeline/mdp/__init__.py
+      - pipeline/mdp/_matrix.py
+      - pipeline/mdp/estimate.py
+      - pipeline/mdp/finite.py
+      - pipeline/mdp/rules.py
+      - pipeline/mdp/skill.py
+      - pipeline/report/__init__.py
+      - pipeline/report/headlines.py
+      - pipeline/rewards
+      - pipeline/runtime/__init__.py
       - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
-      - pipeline/core/config.py
-      - pipeline/skills
-      - pipeline/mdp
-      - pipeline/agents
-      - pipeline/arena
+      - pipeline/runtime/skill_inputs.py
+      - pipeline/runtime/sweep.py
+      - pipeline/skills/__init__.py
+      - pipeline/skills/env.py
+      - pipeline/skills/experience.py
+      - pipeline/skills/h2
+      - pipeline/skills/kept.py
+      - pipeline/skills/predicate.py
+      - pipeline/skills/rf.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/verify.py
+      - pipeline/tracking
+      - pipeline/transfer/__init__.py
+      - pipeline/transfer/order.py
       - conf/study_jobs/verify.yaml
       - artifacts/train/${item.arena}
       - artifacts/extract/${item.arena}-${item.agent}-${item.skill}
@@ -172,15 +284,52 @@ stages:
       python -m pipeline.stages.transfer experiment=${experiment} tracking.sweep_id=study-${name}
       out_dir=artifacts/transfer
     deps:
-      - pipeline/stages/transfer.py
-      - pipeline/core/paths.py
-      - pipeline/transfer/order.py
-      - pipeline/transfer/order_report.py   # order.png
-      - pipeline/arena/figures.py
-      - pipeline/agents
+      - pipeline/__init__.py
+      - pipeline/agents/__init__.py
+      - pipeline/agents/base.py
+      - pipeline/agents/common.py
+      - pipeline/agents/dqn
+      - pipeline/agents/learner_config.py
+      - pipeline/agents/registry.py
+      - pipeline/agents/tabular
       - pipeline/arena
-      - pipeline/skills
-      - pipeline/mdp
+      - pipeline/core
+      - pipeline/design/__init__.py
+      - pipeline/design/family.py
+      - pipeline/design/generators.py
+      - pipeline/design/reach.py
+      - pipeline/mdp/__init__.py
+      - pipeline/mdp/_matrix.py
+      - pipeline/mdp/estimate.py
+      - pipeline/mdp/finite.py
+      - pipeline/mdp/rules.py
+      - pipeline/mdp/skill.py
+      - pipeline/report/__init__.py
+      - pipeline/report/headlines.py
+      - pipeline/report/study.py
+      - pipeline/rewards
+      - pipeline/runtime/__init__.py
+      - pipeline/runtime/lifecycle.py
+      - pipeline/runtime/schema.py
+      - pipeline/runtime/sweep.py
+      - pipeline/skills/__init__.py
+      - pipeline/skills/env.py
+      - pipeline/skills/experience.py
+      - pipeline/skills/figures.py
+      - pipeline/skills/h2/__init__.py
+      - pipeline/skills/h2/checks.py
+      - pipeline/skills/h2/measures.py
+      - pipeline/skills/h2/oracle.py
+      - pipeline/skills/h2/verdict.py
+      - pipeline/skills/predicate.py
+      - pipeline/skills/rf.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/transfer.py
+      - pipeline/tracking
+      - pipeline/transfer/__init__.py
+      - pipeline/transfer/matrix.py
+      - pipeline/transfer/order.py
+      - pipeline/transfer/order_report.py
       - conf/arena
       - artifacts/train
     params:
@@ -195,15 +344,49 @@ stages:
       python -m pipeline.stages.report experiment=${experiment} tracking.sweep_id=study-${name}
       out_dir=reports
     deps:
-      - pipeline/stages/report.py
-      - pipeline/report/study.py
-      - pipeline/report/h2.py
-      - pipeline/transfer/order_report.py   # the order's table
-      - pipeline/skills/h2/verdict.py
+      - pipeline/__init__.py
+      - pipeline/agents/__init__.py
+      - pipeline/agents/base.py
+      - pipeline/agents/common.py
+      - pipeline/agents/dqn
+      - pipeline/agents/learner_config.py
+      - pipeline/agents/registry.py
+      - pipeline/agents/tabular
+      - pipeline/arena
+      - pipeline/core
+      - pipeline/design/__init__.py
+      - pipeline/design/family.py
+      - pipeline/design/generators.py
+      - pipeline/design/reach.py
+      - pipeline/mdp/__init__.py
+      - pipeline/mdp/_matrix.py
+      - pipeline/mdp/estimate.py
+      - pipeline/mdp/finite.py
+      - pipeline/mdp/rules.py
+      - pipeline/mdp/skill.py
+      - pipeline/report
+      - pipeline/rewards
+      - pipeline/runtime/__init__.py
+      - pipeline/runtime/lifecycle.py
+      - pipeline/runtime/schema.py
+      - pipeline/runtime/sweep.py
+      - pipeline/skills/__init__.py
+      - pipeline/skills/env.py
+      - pipeline/skills/experience.py
       - pipeline/skills/figures.py
-      - pipeline/core/stats.py
-      - pipeline/core/paths.py
-      - pipeline/arena/figures.py
+      - pipeline/skills/h2/__init__.py
+      - pipeline/skills/h2/checks.py
+      - pipeline/skills/h2/measures.py
+      - pipeline/skills/h2/oracle.py
+      - pipeline/skills/h2/verdict.py
+      - pipeline/skills/predicate.py
+      - pipeline/skills/rf.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/report.py
+      - pipeline/tracking
+      - pipeline/transfer/__init__.py
+      - pipeline/transfer/order.py
+      - pipeline/transfer/order_report.py
       - conf/arena                # Fig. 1 draws the layouts
       - artifacts/train
       - artifacts/extract

@@ -2,15 +2,17 @@
 
 The map is the table of ``docs/design.md`` ("Module map"): a package per feature, each in
 one layer, lowest first. A module may import from its own layer or a lower one; imports
-inside functions count too. No module sits at the package root but ``__init__`` and
+inside functions count too (the graph is :func:`pipeline.runtime.deps.import_graph`, the
+one that gives dvc.yaml its deps). No module sits at the package root but ``__init__`` and
 ``__main__``, and the module graph has no cycle.
 """
 
-import ast
 import re
 from pathlib import Path
 
 import pytest
+
+from pipeline.runtime.deps import import_graph
 
 ROOT = Path(__file__).resolve().parents[1] / "pipeline"
 DESIGN = ROOT.parent / "docs" / "design.md"
@@ -23,38 +25,14 @@ def module_map() -> dict[str, int]:
     return {package: int(layer) for layer, package in rows}
 
 
-def module_name(path: Path) -> str:
-    parts = path.relative_to(ROOT.parent).with_suffix("").parts
-    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-
-
-def modules() -> dict[str, Path]:
-    return {module_name(p): p for p in sorted(ROOT.rglob("*.py"))}
-
-
 def package(module: str) -> str:
     """``pipeline.<feature>`` of a module (the root itself for ``pipeline``/``__main__``)."""
     return ".".join(module.split(".")[:2]) if module.count(".") else module
 
 
-def imports(path: Path, known: set[str]) -> set[str]:
-    """The project modules that ``path`` imports (``from a import b``: ``a.b`` if a module)."""
-    found = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            names = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names = [f"{node.module}.{alias.name}" for alias in node.names] + [node.module]
-        else:
-            continue
-        found |= {n for n in names if n in known}
-    return found
-
-
 def graph() -> dict[str, set[str]]:
-    mods = modules()
-    known = set(mods)
-    return {m: imports(p, known) - {m} for m, p in mods.items()}
+    """Python imports only: a module named in a string runs in a process of its own."""
+    return import_graph(ROOT.parent, named=False)
 
 
 def test_the_root_holds_only_init_and_main():

@@ -25,9 +25,14 @@ pytestmark = pytest.mark.slow
 
 
 def sh(cwd: Path, *args: str) -> str:
-    """Run a command in ``cwd`` with this interpreter's tools first on PATH; its stdout."""
+    """Run a command in ``cwd`` with this interpreter's tools first on PATH; its stdout.
+
+    Python writes its bytecode (``__pycache__/``) as on a user's machine, whatever this
+    machine's ``PYTHONDONTWRITEBYTECODE``.
+    """
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     env.pop("MLFLOW_TRACKING_URI", None)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     done = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True)
     assert done.returncode == 0, (
         f"{' '.join(args)} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
@@ -236,6 +241,18 @@ def test_the_mlflow_ui_nests_every_stages_run_under_the_study(clone, first_repro
 def test_a_second_repro_runs_nothing_and_the_status_is_clean(clone, first_repro):
     again = dvc(clone, "repro")
     assert "Running stage" not in again
+    assert "Data and pipelines are up to date" in dvc(clone, "status")
+
+
+def test_bytecode_beside_the_code_changes_no_stage(clone, first_repro):
+    # every module imported with bytecode on, as a user's Python does: __pycache__/ appears
+    # beside the code the stages depend on, and no stage is changed by it
+    every = "import importlib, pkgutil, pipeline\n" + (
+        "for m in pkgutil.walk_packages(pipeline.__path__, 'pipeline.'):\n"
+        "    if not m.name.endswith('__main__'): importlib.import_module(m.name)"
+    )
+    sh(clone, sys.executable, "-c", every)
+    assert list((clone / "pipeline" / "agents").rglob("*.pyc")), "no bytecode was written"
     assert "Data and pipelines are up to date" in dvc(clone, "status")
 
 
