@@ -306,7 +306,7 @@ stages:
       - pipeline/mdp/skill.py
       - pipeline/report/__init__.py
       - pipeline/report/headlines.py
-      - pipeline/report/study.py
+      - pipeline/report/tables.py
       - pipeline/rewards
       - pipeline/runtime/__init__.py
       - pipeline/runtime/lifecycle.py
@@ -315,7 +315,6 @@ stages:
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
       - pipeline/skills/experience.py
-      - pipeline/skills/figures.py
       - pipeline/skills/h2/__init__.py
       - pipeline/skills/h2/checks.py
       - pipeline/skills/h2/measures.py

@@ -5,7 +5,8 @@ import math
 import pytest
 from support import compose_config
 
-from pipeline.report.study import agreement_rows, fmt, markdown_table, transfer_table
+from pipeline.report.study import agreement_rows
+from pipeline.report.tables import fmt, markdown_table, transfer_table
 from pipeline.stages import report
 
 
@@ -87,7 +88,7 @@ def test_transfer_refuses_policies_of_different_robots():
 def test_index_html_is_one_page_with_its_tables_and_figures_embedded(tmp_path):
     import base64
 
-    from pipeline.report.study import index_html
+    from pipeline.report.tables import index_html
 
     png = b"\x89PNG\r\n\x1a\n fake"
     (tmp_path / "fig1.png").write_bytes(png)

@@ -22,7 +22,7 @@ from pipeline.core.config import CONF_DIR, container, load_group
 from pipeline.core.io import load_npz
 from pipeline.core.paths import retrain_dir, verify_dir
 from pipeline.mdp.rules import RULE_NAMES
-from pipeline.report.study import fmt, markdown_table, read_json
+from pipeline.report.tables import fmt, markdown_table, read_json
 from pipeline.skills.figures import exit_figure, loss_figure
 from pipeline.skills.h2.verdict import Thresholds, Unit, Verdict, decide
 

@@ -32,12 +32,14 @@ from pipeline.report.study import (
     arenas_figure,
     curves_figure,
     image_grid,
+    skill_rf_grid,
+)
+from pipeline.report.tables import (
     index_html,
     markdown_table,
     read_curve,
     read_exits,
     read_json,
-    skill_rf_grid,
     transfer_table,
 )
 from pipeline.tracking import git_commit, run_link, stage_runs

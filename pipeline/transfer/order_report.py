@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pipeline.arena.figures import MAX_WIDTH_IN  # noqa: E402
-from pipeline.report.study import markdown_table  # noqa: E402
+from pipeline.report.tables import markdown_table  # noqa: E402
 from pipeline.transfer.order import Comparison, Order, levels  # noqa: E402
 
 
