@@ -25,7 +25,7 @@ hydra:
     sweep_summary:                # prints and saves summary.md/.csv of a multirun
       _target_: pipeline.runtime.sweep.SweepSummary
   run:
-    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.io.staging)
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.staging.staging)
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

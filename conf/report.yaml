@@ -13,6 +13,6 @@ out_dir: ${urf.out_dir:report}     # dvc.yaml: reports
 
 hydra:
   run:
-    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.io.staging)
+    dir: ${urf.staging:${out_dir}}   # out_dir is staged beside it (pipeline.core.staging.staging)
   job:
     chdir: false

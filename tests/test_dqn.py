@@ -20,7 +20,7 @@ from pipeline.agents.training import build, eval_starts
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import evaluate
 from pipeline.arena.torchrl_env import ArenaTorchEnv
-from pipeline.core.io import checkpoint_dir
+from pipeline.core.staging import checkpoint_dir
 from pipeline.stages.train import run
 
 REPO = Path(__file__).resolve().parents[1]

@@ -23,7 +23,8 @@ import torch
 from mlflow.tracking import MlflowClient
 from support import TINY_DQN, TRAIN_OUTPUTS
 
-from pipeline.core.io import STAGE_RECORD, checkpoint_dir, load_npz
+from pipeline.core.io import load_npz
+from pipeline.core.staging import STAGE_RECORD, checkpoint_dir
 
 pytestmark = [pytest.mark.slow, pytest.mark.faults]
 

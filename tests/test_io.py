@@ -13,16 +13,12 @@ import sys
 import numpy as np
 import pytest
 
-import pipeline.core.io
-from pipeline.core.io import (
+import pipeline.core.staging
+from pipeline.core.io import atomic_path, load_json, load_npz, save_json, save_npz
+from pipeline.core.staging import (
     STAGE_RECORD,
-    atomic_path,
-    load_json,
-    load_npz,
     process_tag,
     remove_stale,
-    save_json,
-    save_npz,
     staging,
     staging_dir,
     swap_in,
@@ -115,7 +111,7 @@ def test_a_temporary_file_carries_the_writers_host_and_pid(tmp_path):
 @pytest.mark.parametrize("exchange", [True, False], ids=["renameat2", "two-renames"])
 def test_swap_in_replaces_the_whole_directory(tmp_path, monkeypatch, exchange):
     if not exchange:
-        monkeypatch.setattr(pipeline.core.io, "_exchange", lambda a, b: False)
+        monkeypatch.setattr(pipeline.core.staging, "_exchange", lambda a, b: False)
     out = tmp_path / "run"
     stage_output(out, {"metrics.json": "old", "figure.png": "old"})
     with staging(out) as tmp:

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from support import TINY_DQN, check_train_outputs, compose_config, run_module
 
-from pipeline.core.io import STAGE_RECORD, load_npz
+from pipeline.core.io import load_npz
+from pipeline.core.staging import STAGE_RECORD
 from pipeline.stages.train import run
 
 REPO = Path(__file__).resolve().parents[1]

@@ -21,7 +21,8 @@ from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.evaluate import Evaluation, evaluate
 from pipeline.arena.figures import arena_figure, learning_curve_figure, trajectories_figure
 from pipeline.core.config import container
-from pipeline.core.io import checkpoint_dir, save_csv, save_figure, save_json
+from pipeline.core.io import save_csv, save_figure, save_json
+from pipeline.core.staging import checkpoint_dir
 
 log = logging.getLogger(__name__)
 

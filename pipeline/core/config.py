@@ -2,7 +2,8 @@
 
 Importing this module registers the config's resolvers: ``${urf.out_dir:<path>}`` (a
 stage's default ``out_dir``, :func:`default_out_dir`), ``${urf.staging:<out_dir>}``
-(Hydra's run directory: where the stage stages ``out_dir``, :func:`pipeline.core.io.staging_dir`),
+(Hydra's run directory, where the stage stages ``out_dir``:
+:func:`pipeline.core.staging.staging_dir`),
 and the study's own, which read ``conf/study.yaml`` for the sweeps of ``conf/study_jobs/``:
 ``${urf.study:<key>}`` (a list of it as a sweep, :func:`study_sweep`) and
 ``${urf.floor:<seed>}`` (the noise-floor seed of a Hypothesis 2 unit, :func:`unit_floor`).
@@ -19,8 +20,8 @@ import yaml
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from pipeline.core.io import staging_dir
 from pipeline.core.paths import RUNS
+from pipeline.core.staging import staging_dir
 
 #: The project's Hydra config tree (``conf/`` at the repository root).
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"

@@ -19,7 +19,8 @@ from pipeline.agents.training import build, train_and_write
 from pipeline.arena.layout import Layout
 from pipeline.arena.schema import ArenaSchema
 from pipeline.core.config import container
-from pipeline.core.io import checkpoint_dir, load_json, save_json
+from pipeline.core.io import load_json, save_json
+from pipeline.core.staging import checkpoint_dir
 from pipeline.design.family import load_family, resolve_params, sample_layout, write_arena
 from pipeline.design.scoring import score_train_dir, success_rate
 from pipeline.design.suite import Suite

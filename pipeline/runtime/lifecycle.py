@@ -8,7 +8,7 @@ Every stage job has the same life (docs/running.md, "Outputs"):
   directory beside ``out_dir`` (Hydra's run directory, with its ``.hydra/`` record and log)
   that is swapped in whole when the stage has finished; ``out_dir`` is therefore always
   the complete previous result or the complete new one, and what MLflow logs comes from
-  it. An agent's resumable state goes to :func:`~pipeline.core.io.checkpoint_dir`, beside
+  it. An agent's resumable state goes to :func:`~pipeline.core.staging.checkpoint_dir`, beside
   ``out_dir`` too.
 """
 
@@ -34,7 +34,7 @@ from pipeline.core.config import (  # also registers the resolvers
     malformed_yaml,
     study_jobs_problem,
 )
-from pipeline.core.io import checkpoint_dir, remove_stale, staging, staging_dir, swap_in
+from pipeline.core.staging import checkpoint_dir, remove_stale, staging, staging_dir, swap_in
 from pipeline.runtime.schema import check_values, register
 from pipeline.runtime.sweep import in_multirun, write_job_failure
 
@@ -200,10 +200,10 @@ def tracked_stage(
     """``run`` inside one MLflow run (``cfg.tracking``), into a staged ``out_dir``.
 
     ``run`` gets ``cfg`` with ``out_dir`` pointing at the staging directory
-    (:func:`pipeline.core.io.staging`: an ``out_dir`` that is neither empty nor a stage's
+    (:func:`pipeline.core.staging.staging`: an ``out_dir`` that is neither empty nor a stage's
     output is refused before the MLflow run starts); when it returns, the directory is
-    swapped in (:func:`pipeline.core.io.swap_in`), the
-    :func:`~pipeline.core.io.checkpoint_dir` is removed, and the MLflow run logs the final
+    swapped in (:func:`pipeline.core.staging.swap_in`), the
+    :func:`~pipeline.core.staging.checkpoint_dir` is removed, and the MLflow run logs the final
     ``out_dir``. The tracking store is checked before ``run`` starts (by
     :func:`~pipeline.tracking.tracked_run`), so a dead server stops the stage before any
     work; the run is tagged ``stage`` (and MLflow's source tags), named by :func:`run_name`

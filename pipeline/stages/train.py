@@ -12,7 +12,7 @@ import logging
 from omegaconf import DictConfig
 
 from pipeline.agents.training import build, train_and_write
-from pipeline.core.io import checkpoint_dir
+from pipeline.core.staging import checkpoint_dir
 from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
 from pipeline.runtime.sweep import write_job_summary
 
@@ -24,7 +24,7 @@ def run(cfg: DictConfig) -> dict[str, float]:
 
     The run writes into a staging directory that replaces ``out_dir`` when it has finished
     (:func:`~pipeline.runtime.lifecycle.tracked_stage`); checkpoints go to
-    :func:`~pipeline.core.io.checkpoint_dir`, where ``resume=true`` finds them.
+    :func:`~pipeline.core.staging.checkpoint_dir`, where ``resume=true`` finds them.
     """
     batch, agent, config = build(cfg)  # config, layout and RF errors stop us here
     checkpoints = checkpoint_dir(cfg.out_dir)

@@ -1,7 +1,7 @@
 """DQN checkpoints: the whole training state in ``checkpoint.pt`` (atomic writes).
 
 The file lives in the run's checkpoint directory (``<out_dir>.checkpoint``, beside
-``out_dir``: :func:`pipeline.core.io.checkpoint_dir`), so a killed run leaves
+``out_dir``: :func:`pipeline.core.staging.checkpoint_dir`), so a killed run leaves
 ``out_dir`` as it was and ``resume=true`` still finds it.
 
 Saved: frame and gradient-step counters (:class:`~pipeline.agents.dqn.loop.LoopState`),
