@@ -88,9 +88,9 @@ stages:
       - pipeline/__init__.py
       - pipeline/agents/__init__.py
       - pipeline/agents/base.py
-      - pipeline/agents/common.py
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
+      - pipeline/agents/learning.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena
@@ -151,9 +151,9 @@ stages:
       - pipeline/__init__.py
       - pipeline/agents/__init__.py
       - pipeline/agents/base.py
-      - pipeline/agents/common.py
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
+      - pipeline/agents/learning.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena
@@ -225,9 +225,9 @@ stages:
       - pipeline/__init__.py
       - pipeline/agents/__init__.py
       - pipeline/agents/base.py
-      - pipeline/agents/common.py
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
+      - pipeline/agents/learning.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena
@@ -287,9 +287,9 @@ stages:
       - pipeline/__init__.py
       - pipeline/agents/__init__.py
       - pipeline/agents/base.py
-      - pipeline/agents/common.py
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
+      - pipeline/agents/learning.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena
@@ -346,9 +346,9 @@ stages:
       - pipeline/__init__.py
       - pipeline/agents/__init__.py
       - pipeline/agents/base.py
-      - pipeline/agents/common.py
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
+      - pipeline/agents/learning.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena

@@ -15,7 +15,7 @@ from tensordict import TensorDict
 from test_train_stage import cli
 from torchrl.envs.utils import check_env_specs
 
-from pipeline.agents.dqn.parts import NStep, load_dqn_policy
+from pipeline.agents.dqn.model import NStep, load_dqn_policy
 from pipeline.agents.training import build, eval_starts
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import evaluate
@@ -213,7 +213,7 @@ def test_the_dqn_experiment_selects_the_neural_agent():
 # and KeyError (found by trying seeds; IndexError once escaped as a traceback)
 @pytest.mark.parametrize("how", ["truncated", 0, 17, 54, 62])
 def test_a_damaged_network_is_one_line_naming_it_and_its_stage(tmp_path, how):
-    from pipeline.agents.dqn.parts import load_q_net, make_qnet, save_q_net
+    from pipeline.agents.dqn.model import load_q_net, make_qnet, save_q_net
 
     run_dir = tmp_path / "artifacts" / "train" / "obstacles" / "dqn-seed0"
     run_dir.mkdir(parents=True)

@@ -9,7 +9,7 @@ from tensordict import TensorDict
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.loop import grad_step
 from pipeline.agents.dqn.loss import dqn_loss
-from pipeline.agents.dqn.parts import make_learner
+from pipeline.agents.dqn.model import make_learner
 from pipeline.core.config import load_group
 
 CASES = [  # (double_dqn, loss_function, n_steps)

@@ -9,8 +9,8 @@ import pytest
 import ray
 from support import config_group
 
-from pipeline.agents.tabular import QLearningConfig, Selector, greedy_policy, learn
-from pipeline.agents.tabular.ray_pool import RayPool
+from pipeline.agents.tabular import QLearningConfig, TableSelector, greedy_policy, learn
+from pipeline.agents.tabular.ray_source import RaySource
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import evaluate
@@ -37,7 +37,7 @@ def agent(**changes):
 
 def pool_for(arena, copies, **parallel):
     spec = {**load_group("arena", arena), "copies": copies}
-    return RayPool(
+    return RaySource(
         spec,
         load_group("robot", "default"),
         load_group("rf", "universal"),
@@ -51,7 +51,7 @@ def test_two_workers_learn_the_open_arena():
     pool = pool_for("open", 16)
     batch = make_arena_batch("open", copies=16)
     try:
-        result = learn(pool, DISC, 3, agent(total_steps=60000), Selector(batch, DISC, []), 10)
+        result = learn(pool, DISC, 3, agent(total_steps=60000), TableSelector(batch, DISC, []), 10)
         starts = batch.sample_starts(np.random.default_rng(1), 64)
         ev = evaluate(batch, greedy_policy(result.q, DISC), starts)
     finally:
@@ -74,7 +74,9 @@ def test_a_killed_worker_is_restarted_and_the_budget_is_kept(caplog):
     killer.start()
     try:
         with caplog.at_level(logging.WARNING, logger="pipeline.core.parallel"):
-            result = learn(pool, DISC, 3, agent(total_steps=48000), Selector(None, DISC, []), 20)
+            result = learn(
+                pool, DISC, 3, agent(total_steps=48000), TableSelector(None, DISC, []), 20
+            )
     finally:
         killer.join()
         pool.close()
@@ -88,6 +90,6 @@ def test_a_worker_that_cannot_restart_fails_the_job_clearly():
     ray.kill(pool.actors[0], no_restart=True)
     try:
         with pytest.raises(RuntimeError, match="worker 0 died and could not be recovered"):
-            learn(pool, DISC, 3, agent(total_steps=4000), Selector(None, DISC, []), 10)
+            learn(pool, DISC, 3, agent(total_steps=4000), TableSelector(None, DISC, []), 10)
     finally:
         pool.close()

@@ -8,8 +8,8 @@ import ray
 from ray.cluster_utils import Cluster
 from support import config_group
 
-from pipeline.agents.tabular import QLearningConfig, Selector, learn
-from pipeline.agents.tabular.ray_pool import RayPool
+from pipeline.agents.tabular import QLearningConfig, TableSelector, learn
+from pipeline.agents.tabular.ray_source import RaySource
 from pipeline.arena.discretise import Discretiser
 from pipeline.core.config import load_group
 
@@ -32,7 +32,7 @@ def cluster():
 def test_workers_spread_across_both_nodes_and_learn(cluster):
     spec = {**load_group("arena", "open"), "copies": 8}
     parallel = {**config_group("parallel", "ray"), "round_ticks": 10}
-    pool = RayPool(
+    pool = RaySource(
         spec,
         load_group("robot", "default"),
         load_group("rf", "universal"),
@@ -45,7 +45,7 @@ def test_workers_spread_across_both_nodes_and_learn(cluster):
         agent = QLearningConfig.from_dict(
             {**load_group("agent", "qlearning"), "total_steps": 8000, "select_episodes": 0}
         )
-        result = learn(pool, DISC, 3, agent, Selector(None, DISC, []), 10)
+        result = learn(pool, DISC, 3, agent, TableSelector(None, DISC, []), 10)
     finally:
         pool.close()
     assert result.steps == 8000

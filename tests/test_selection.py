@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pipeline.agents.common import SnapshotSelector, discounted_return, success_rate
+from pipeline.agents.learning import SnapshotSelector, discounted_return, success_rate
 from pipeline.agents.tabular import QLearningConfig, greedy_policy, train_qlearning
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch

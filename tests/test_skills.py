@@ -119,7 +119,7 @@ def net_exits(seed=0, scale=0.01):
     """R' of a random Q-network (a DQN's); and its Q-values of raw observations in eq. 1 units."""
     import torch
 
-    from pipeline.agents.dqn.parts import make_qnet
+    from pipeline.agents.dqn.model import make_qnet
     from pipeline.agents.dqn.plugin import NetQ
     from pipeline.arena.torchrl_env import ObsTransform
 

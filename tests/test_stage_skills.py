@@ -255,7 +255,7 @@ def q_of(train_dir):
     """Q_theta of raw observations, in the units of eq. 1, as the train stage saved it."""
     import torch
 
-    from pipeline.agents.dqn.parts import load_q_net
+    from pipeline.agents.dqn.model import load_q_net
     from pipeline.arena.torchrl_env import ObsTransform
 
     net, meta = load_q_net(train_dir)

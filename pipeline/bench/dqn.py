@@ -20,7 +20,6 @@ import numpy as np
 import ray
 import torch
 
-from pipeline.agents.common import Curve
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.loop import (
     KEYS,
@@ -30,7 +29,8 @@ from pipeline.agents.dqn.loop import (
     grad_step,
     learn,
 )
-from pipeline.agents.dqn.parts import make_learner
+from pipeline.agents.dqn.model import make_learner
+from pipeline.agents.learning import Curve
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.torchrl_env import ArenaTorchEnv
 from pipeline.core.config import load_group

@@ -13,8 +13,8 @@ import time
 import numpy as np
 import ray
 
-from pipeline.agents.tabular import Collector, LocalPool, QLearningConfig, Selector, learn
-from pipeline.agents.tabular.ray_pool import RayPool
+from pipeline.agents.tabular import Collector, LocalSource, QLearningConfig, TableSelector, learn
+from pipeline.agents.tabular.ray_source import RaySource
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.core.config import load_group
@@ -27,7 +27,7 @@ def _time(pool: object, disc: Discretiser, steps: int, round_ticks: int) -> floa
         {**spec, "total_steps": steps, "select_episodes": 0, "progress_every_s": 1e9}
     )
     t0 = time.perf_counter()
-    result = learn(pool, disc, 3, agent, Selector(None, disc, []), round_ticks)
+    result = learn(pool, disc, 3, agent, TableSelector(None, disc, []), round_ticks)
     return result.steps / (time.perf_counter() - t0)
 
 
@@ -45,7 +45,7 @@ def measure_local(arena: str, copies: int, seconds: float) -> float:
         num_threads=1,
     )
     try:
-        pool = LocalPool(Collector(batch, _disc(), np.random.default_rng(0)))
+        pool = LocalSource(Collector(batch, _disc(), np.random.default_rng(0)))
         return _time(pool, _disc(), int(seconds * 25000), 1)
     finally:
         batch.close()
@@ -62,7 +62,7 @@ def measure(arena: str, workers: int, copies: int, seconds: float, round_ticks: 
         "round_timeout_s": 300,
         "round_ticks": round_ticks,
     }
-    pool = RayPool(
+    pool = RaySource(
         {**load_group("arena", arena), "copies": copies},
         load_group("robot", "default"),
         load_group("rf", "universal"),

@@ -1,4 +1,4 @@
-"""Plumbing of the skill stages (extract, retrain, verify): config -> parts, checked inputs.
+"""The skill stages' (extract, retrain, verify) setup and checked inputs, from the config.
 
 Every input artefact (the train stage's model, ``skill_rf.npz`` and ``experience.npz`` of
 extract, the retrain stage's model) carries a ``meta`` record of the arena, robot, RF,
@@ -37,7 +37,7 @@ _MATCHED = ("arena", "robot", "rf", "agent", "discretisation", "gamma", "seed")
 
 
 @dataclass(frozen=True, eq=False)
-class Parts:
+class SkillSetup:
     """What a skill stage is configured with, validated (no simulator built yet).
 
     ``states`` is the agent's discretisation (None for agents on raw observations).
@@ -64,7 +64,7 @@ class Parts:
         }
 
 
-def parts(cfg: DictConfig) -> Parts:
+def skill_setup(cfg: DictConfig) -> SkillSetup:
     """Validate the agent, its states and the skill of ``cfg`` (fails fast, no PyBullet)."""
     robot = RobotSpec.from_dict(container(cfg.robot))
     skill = Skill.from_dict(container(cfg.skill), robot.n_sensors)
@@ -73,7 +73,7 @@ def parts(cfg: DictConfig) -> Parts:
     states = agent.states(config, robot.n_sensors)
     if states is not None:
         skill_states(skill, states)  # a skill the discretisation cannot express: refused
-    return Parts(agent, config, states, skill, robot.n_actions, robot.n_sensors)
+    return SkillSetup(agent, config, states, skill, robot.n_actions, robot.n_sensors)
 
 
 def arena_batch(cfg: DictConfig, num_threads: int = 0) -> ArenaBatch:
@@ -105,7 +105,7 @@ def _comparable(meta: Mapping[str, Any], with_skill: bool) -> dict[str, Any]:
 def check_meta(meta: Mapping[str, Any], expected: Mapping[str, Any], path: Path) -> None:
     """Refuse an artefact whose ``meta`` does not match ``expected`` (one-line ValueError).
 
-    Both are full meta records (:meth:`Parts.meta`); the arena (without ``copies``), robot,
+    Both are full meta records (:meth:`SkillSetup.meta`); the arena (without ``copies``), robot,
     universal RF, discretisation, agent, ``gamma``, seed and (when ``expected`` has one)
     skill must match.
     """
@@ -160,7 +160,7 @@ def without_skill(meta: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def load_model(
-    p: Parts, directory: str | Path, stage: str, expected: Mapping[str, Any]
+    p: SkillSetup, directory: str | Path, stage: str, expected: Mapping[str, Any]
 ) -> tuple[QFunction, dict[str, Any]]:
     """The model that ``stage`` (train or retrain) wrote into ``directory``, checked.
 
@@ -175,7 +175,7 @@ def load_model(
 
 
 def load_pi_m(
-    p: Parts, cfg: DictConfig, directory: str | Path, seed: int | None = None
+    p: SkillSetup, cfg: DictConfig, directory: str | Path, seed: int | None = None
 ) -> QFunction:
     """pi_M of the train stage in ``directory``, checked against the config.
 
@@ -188,7 +188,7 @@ def load_pi_m(
     return load_model(p, directory, "train", expected)[0]
 
 
-def load_pi_skill(p: Parts, cfg: DictConfig, rule: str, directory: str | Path) -> QFunction:
+def load_pi_skill(p: SkillSetup, cfg: DictConfig, rule: str, directory: str | Path) -> QFunction:
     """pi_M' of ``rule`` from a retrain stage's ``directory``, checked to be of that rule."""
     q, meta = load_model(p, directory, "retrain", p.meta(cfg))
     if meta.get("rule") != rule:
@@ -198,7 +198,7 @@ def load_pi_skill(p: Parts, cfg: DictConfig, rule: str, directory: str | Path) -
 
 
 def load_skill_rf(
-    p: Parts, extract_dir: str | Path, expected: Mapping[str, Any]
+    p: SkillSetup, extract_dir: str | Path, expected: Mapping[str, Any]
 ) -> tuple[QFunction, ExitRF, np.ndarray]:
     """pi_M and R' as the extract stage kept them, and the start poses of M'."""
     path = Path(extract_dir) / "skill_rf.npz"
@@ -209,7 +209,7 @@ def load_skill_rf(
     return q, exits, data["starts"]
 
 
-def load_unit(p: Parts, cfg: DictConfig) -> UnitPolicies:
+def load_unit(p: SkillSetup, cfg: DictConfig) -> UnitPolicies:
     """pi_M, its experience, pi_M' per rule and the optional reference pi_M, all checked."""
     pi_m = load_pi_m(p, cfg, cfg.train_dir)
     path = Path(cfg.extract_dir) / "experience.npz"
@@ -224,7 +224,7 @@ def load_unit(p: Parts, cfg: DictConfig) -> UnitPolicies:
     return UnitPolicies(pi_m, exp, pi_skill, load_floor(p, cfg))
 
 
-def load_floor(p: Parts, cfg: DictConfig) -> QFunction | None:
+def load_floor(p: SkillSetup, cfg: DictConfig) -> QFunction | None:
     """pi_M of another training seed (``reference_train_dir``, ``reference_seed``), or None."""
     if not cfg.get("reference_train_dir"):
         return None

@@ -22,7 +22,7 @@ from omegaconf import DictConfig
 
 from pipeline.core.io import save_figure, save_json, save_npz
 from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
-from pipeline.runtime.skill_inputs import arena_batch, load_pi_m, parts
+from pipeline.runtime.skill_inputs import arena_batch, load_pi_m, skill_setup
 from pipeline.skills.exits import exit_rewards, exits_of, extract_metrics
 from pipeline.skills.experience import behaviour_policy, record_rollouts
 from pipeline.skills.figures import skill_rf_figure
@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 
 def run(cfg: DictConfig) -> dict[str, float]:
     """Extract the skill RF of ``cfg.skill`` from ``cfg.train_dir``; returns its metrics."""
-    p = parts(cfg)
+    p = skill_setup(cfg)
     out = Path(cfg.out_dir)
     meta = p.meta(cfg, train_dir=str(cfg.train_dir))
     pi_m = load_pi_m(p, cfg, cfg.train_dir)

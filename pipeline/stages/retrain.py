@@ -23,14 +23,14 @@ from pipeline.core.config import container
 from pipeline.core.io import save_csv, save_json
 from pipeline.mdp.rules import ExitRule, exit_rule
 from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
-from pipeline.runtime.skill_inputs import Parts, arena_batch, load_skill_rf, parts
+from pipeline.runtime.skill_inputs import SkillSetup, arena_batch, load_skill_rf, skill_setup
 from pipeline.skills.env import SkillEnv
 
 log = logging.getLogger(__name__)
 
 
 def learn_on_skill(
-    cfg: DictConfig, p: Parts, env: SkillEnv, rule: ExitRule, meta: dict[str, Any]
+    cfg: DictConfig, p: SkillSetup, env: SkillEnv, rule: ExitRule, meta: dict[str, Any]
 ) -> Trained:
     """Train the configured agent from scratch on M' (``env``); writes its retrain model."""
 
@@ -52,7 +52,7 @@ def learn_on_skill(
 
 def run(cfg: DictConfig) -> dict[str, float]:
     """Train the configured agent on M' for ``cfg.rule``; returns its metrics."""
-    p = parts(cfg)
+    p = skill_setup(cfg)
     rule = exit_rule(str(cfg.rule))
     out = Path(cfg.out_dir)
     meta = p.meta(cfg, rule=rule.name, extract_dir=str(cfg.extract_dir))

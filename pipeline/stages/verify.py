@@ -16,7 +16,7 @@ from omegaconf import DictConfig
 from pipeline.core.config import container
 from pipeline.core.io import atomic_path, save_json, save_npz
 from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
-from pipeline.runtime.skill_inputs import arena_batch, load_unit, parts
+from pipeline.runtime.skill_inputs import arena_batch, load_unit, skill_setup
 from pipeline.skills.h2.measures import H2Settings
 from pipeline.skills.h2.unit import markdown, unit_metrics
 
@@ -25,7 +25,7 @@ log = logging.getLogger(__name__)
 
 def run(cfg: DictConfig) -> dict[str, float]:
     """Compute, write and return the metrics of one arena x skill."""
-    p = parts(cfg)
+    p = skill_setup(cfg)
     settings = H2Settings(**container(cfg.h2))
     policies = load_unit(p, cfg)
     batch = arena_batch(cfg)

@@ -18,9 +18,9 @@ from typing import Any
 
 import torch
 
-from pipeline.agents.common import Curve, SnapshotSelector
 from pipeline.agents.dqn.config import DQNConfig
-from pipeline.agents.dqn.parts import Learner
+from pipeline.agents.dqn.model import Learner
+from pipeline.agents.learning import Curve, SnapshotSelector
 from pipeline.core.io import atomic_path, corrupt
 
 log = logging.getLogger(__name__)

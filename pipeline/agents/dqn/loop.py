@@ -35,24 +35,24 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
-from pipeline.agents.common import (
-    Curve,
-    Score,
-    SnapshotSelector,
-    linear_schedule,
-    success_rate,
-    validation_score,
-)
 from pipeline.agents.dqn.checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.loss import dqn_loss
-from pipeline.agents.dqn.parts import (
+from pipeline.agents.dqn.model import (
     Learner,
     make_collector,
     make_learner,
     make_qnet,
     net_policy,
     seed_of,
+)
+from pipeline.agents.learning import (
+    Curve,
+    Score,
+    SnapshotSelector,
+    linear_schedule,
+    success_rate,
+    validation_score,
 )
 from pipeline.arena.episodes import ArenaBatch
 from pipeline.arena.evaluate import Policy

@@ -1,6 +1,6 @@
 """The DQN loss as plain tensor maths: TorchRL's ``DQNLoss``, bit for bit, a third of its cost.
 
-``DQNLoss`` (kept in :class:`~pipeline.agents.dqn.parts.Learner`: it owns the target
+``DQNLoss`` (kept in :class:`~pipeline.agents.dqn.model.Learner`: it owns the target
 network's parameters, which ``SoftUpdate`` moves, and the discount) wraps each forward in
 TensorDict bookkeeping: its forward took 2.7 ms of CPU time against 0.9 ms for the same maths,
 about a third of a gradient step on this small network (docs/benchmarks.md).

@@ -1,6 +1,6 @@
 """The DQN agent (``agent=dqn``): neural Q-learning on raw observations with TorchRL.
 
-Model file ``q_net.pt`` (train, retrain; read by :func:`pipeline.agents.dqn.parts.load_q_net`):
+Model file ``q_net.pt`` (train, retrain; read by :func:`pipeline.agents.dqn.model.load_q_net`):
 the selected network's state dict and ``meta``: the run's config record, the observation
 transform and the network shape (``n_obs``, ``n_actions``, ``hidden``). The extract stage
 keeps R' of a skill as pi_M's network in a ``q_net.pt`` of its own (:meth:`DQNAgent.save`).
@@ -17,7 +17,7 @@ from pipeline.agents.base import Trained, TrainJob
 from pipeline.agents.dqn.checkpoint import check_resume
 from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.loop import train_dqn
-from pipeline.agents.dqn.parts import Q_NET, load_q_net, net_policy, save_q_net
+from pipeline.agents.dqn.model import Q_NET, load_q_net, net_policy, save_q_net
 from pipeline.arena.torchrl_env import ObsTransform
 
 #: What a saved network keeps of the meta it was trained under, whatever the file's own meta

@@ -24,7 +24,7 @@ from ray.exceptions import RayActorError
 from tensordict import TensorDictBase
 
 from pipeline.agents.dqn.config import DQNConfig
-from pipeline.agents.dqn.parts import (
+from pipeline.agents.dqn.model import (
     Learner,
     make_actor,
     make_collector,

@@ -3,10 +3,10 @@
 from pipeline.agents.tabular.config import QLearningConfig
 from pipeline.agents.tabular.learner import (
     Collector,
-    LocalPool,
+    LocalSource,
+    QLearningResult,
     Rollout,
-    Selector,
-    TrainResult,
+    TableSelector,
     greedy_policy,
     learn,
     train_qlearning,
@@ -14,11 +14,11 @@ from pipeline.agents.tabular.learner import (
 
 __all__ = [
     "Collector",
-    "LocalPool",
+    "LocalSource",
     "QLearningConfig",
     "Rollout",
-    "Selector",
-    "TrainResult",
+    "TableSelector",
+    "QLearningResult",
     "greedy_policy",
     "learn",
     "train_qlearning",

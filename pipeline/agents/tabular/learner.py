@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.agents.common import Curve, Score, SnapshotSelector, success_rate, validation_score
+from pipeline.agents.learning import Curve, Score, SnapshotSelector, success_rate, validation_score
 from pipeline.agents.tabular.config import QLearningConfig
 from pipeline.agents.tabular.qlearning import epsilon_greedy, greedy, linear_schedule, q_update
 from pipeline.arena.discretise import Discretiser
@@ -17,7 +17,7 @@ log = logging.getLogger(__name__)
 
 
 @dataclass
-class TrainResult:
+class QLearningResult:
     """The selected Q-table, its learning curve and the scores that selected it.
 
     ``history`` has one dict of metrics per log point, ``selection`` the greedy validation
@@ -32,7 +32,7 @@ class TrainResult:
     wall_s: float = 0.0
 
 
-class Selector(SnapshotSelector):
+class TableSelector(SnapshotSelector):
     """Policy selection over Q-table snapshots (see :class:`SnapshotSelector`)."""
 
     def __init__(
@@ -120,7 +120,7 @@ class Collector:
         return ro
 
 
-class LocalPool:
+class LocalSource:
     """One in-process collector; its batch also serves the policy selection.
 
     :meth:`submit` only notes the round: :meth:`gather` collects it then, on the Q-table as
@@ -150,22 +150,22 @@ def learn(
     disc: Discretiser,
     n_actions: int,
     cfg: QLearningConfig,
-    selector: Selector,
+    selector: TableSelector,
     round_ticks: int = 1,
-) -> TrainResult:
+) -> QLearningResult:
     """Q-learning from the rounds of experience of ``pool`` (``pool.copies`` copies in all).
 
     Each round, every collector acts ``round_ticks`` ticks on the Q-table it was given; the
     learner then applies the round tick by tick, the transitions of all collectors at one
     tick in one :func:`q_update`. The next round is submitted before the learner applies
     this one, so Ray workers collect while it learns (their acting Q-table is then up to two
-    rounds old); a :class:`LocalPool` collects at :meth:`~LocalPool.gather`, so with
+    rounds old); a :class:`LocalSource` collects at :meth:`~LocalSource.gather`, so with
     ``round_ticks=1`` this is plain online Q-learning over K copies.
     """
     k = pool.copies
     q = np.full((disc.n_states, n_actions), cfg.q_init, dtype=np.float64)
     ticks = -(-cfg.total_steps // k)
-    result = TrainResult(q)
+    result = QLearningResult(q)
     curve = Curve(cfg, ticks * k)
     greedy_success = float("nan")
     last_select = 0
@@ -217,15 +217,15 @@ def learn(
 
 def train_qlearning(
     batch: ArenaBatch, disc: Discretiser, cfg: QLearningConfig, rng: np.random.Generator
-) -> TrainResult:
+) -> QLearningResult:
     """Online Q-learning in one process for ``cfg.total_steps`` robot-steps (whole ticks of K).
 
     The validation starts for policy selection are drawn first from ``rng``, then the
     training starts.
     """
     starts = batch.sample_starts(rng, cfg.select_episodes)
-    selector = Selector(batch, disc, starts, validation_score(cfg))
-    pool = LocalPool(Collector(batch, disc, rng))
+    selector = TableSelector(batch, disc, starts, validation_score(cfg))
+    pool = LocalSource(Collector(batch, disc, rng))
     return learn(pool, disc, batch.robot.n_actions, cfg, selector)
 
 

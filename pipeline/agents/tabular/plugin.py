@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 
 from pipeline.agents.base import TableQ, Trained, TrainJob
-from pipeline.agents.common import validation_score
+from pipeline.agents.learning import validation_score
 from pipeline.agents.tabular.config import QLearningConfig
-from pipeline.agents.tabular.learner import Selector, TrainResult, learn, train_qlearning
+from pipeline.agents.tabular.learner import QLearningResult, TableSelector, learn, train_qlearning
 from pipeline.arena.discretise import Discretiser
 from pipeline.core.io import load_npz, save_npz
 
@@ -87,18 +87,18 @@ class TabularAgent:
         """Q-tables are logged as artefacts only."""
 
 
-def _learn(job: TrainJob, disc: Discretiser, rng: np.random.Generator) -> TrainResult:
+def _learn(job: TrainJob, disc: Discretiser, rng: np.random.Generator) -> QLearningResult:
     workers = int((job.parallel or {}).get("workers", 0))
     if workers == 0:
         return train_qlearning(job.env, disc, job.config, rng)
-    from pipeline.agents.tabular.ray_pool import RayPool
+    from pipeline.agents.tabular.ray_source import RaySource
     from pipeline.core.parallel import ray_session
 
     batch, specs = job.env, job.specs
     with ray_session(job.parallel):
         starts = batch.sample_starts(rng, job.config.select_episodes)
-        selector = Selector(batch, disc, starts, validation_score(job.config))
-        pool = RayPool(specs["arena"], specs["robot"], specs["rf"], disc, job.seed, job.parallel)
+        selector = TableSelector(batch, disc, starts, validation_score(job.config))
+        pool = RaySource(specs["arena"], specs["robot"], specs["rf"], disc, job.seed, job.parallel)
         try:
             log.info("%d Ray arena workers x %d copies", len(pool.actors), batch.copies)
             ticks = int(job.parallel["round_ticks"])

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from pipeline.agents.common import linear_schedule
+from pipeline.agents.learning import linear_schedule
 
 __all__ = ["epsilon_greedy", "greedy", "linear_schedule", "q_update"]
 

@@ -69,8 +69,8 @@ class Round:
     pending: dict[Any, int]  # object ref -> worker index
 
 
-class RayPool:
-    """W Ray arena workers; quacks like :class:`~pipeline.agents.tabular.learner.LocalPool`."""
+class RaySource:
+    """W Ray arena workers; quacks like :class:`~pipeline.agents.tabular.learner.LocalSource`."""
 
     def __init__(
         self,

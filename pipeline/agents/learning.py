@@ -1,4 +1,4 @@
-"""Parts every learner shares: schedules, the learning curve, policy selection."""
+"""SkillSetup every learner shares: schedules, the learning curve, policy selection."""
 
 import logging
 import time
