@@ -28,7 +28,7 @@ class ArenaEnv(gym.Env):
 
     ## Rewards (eq. 1 of the paper, nothing else)
     +100 when ``light_dist <= k_min``; -1 when ``light_dist >= k_max`` or when the robot
-    leaves the arena boundary; 0 otherwise.
+    leaves the arena boundary; 0 otherwise. ``light_dist`` is compared as observed (float32).
 
     ## Episode end
     Terminated at the light or outside the boundary; truncated after ``max_steps`` ticks.

@@ -28,6 +28,12 @@ class UniversalRF:
 def universal_rf(light_dist: np.ndarray, k_min: float, k_max: float) -> np.ndarray:
     """Eq. 1: +100 where ``light_dist <= k_min``, -1 where ``light_dist >= k_max``, else 0.
 
+    The one evaluation of eq. 1: :func:`episode_outcome` reads termination and success from
+    its reward. Both comparisons are made in float32, the precision of the observation
+    (``obs[0]``): a float64 distance is first rounded to float32, as the observation rounds
+    it, and so are ``k_min`` and ``k_max``. A state's reward is thus a function of what the
+    robot observes, and a distance of exactly ``k_min`` (in float64 or float32) pays +100.
+
     Args:
         light_dist: distances (metres) from robot centre to the light, any shape.
         k_min: the "light reached" threshold.
@@ -37,8 +43,9 @@ def universal_rf(light_dist: np.ndarray, k_min: float, k_max: float) -> np.ndarr
         float64 rewards of the same shape.
 
     """
-    d = np.asarray(light_dist, dtype=np.float64)
-    return np.where(d <= k_min, REWARD_LIGHT, np.where(d >= k_max, REWARD_FAR, 0.0))
+    d = np.asarray(light_dist, dtype=np.float32)
+    at_light, too_far = d <= np.float32(k_min), d >= np.float32(k_max)
+    return np.where(at_light, REWARD_LIGHT, np.where(too_far, REWARD_FAR, 0.0))
 
 
 def episode_outcome(
@@ -46,13 +53,13 @@ def episode_outcome(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Reward, termination and success of the states reached after a tick.
 
-    Leaving the boundary counts as "too far" (-1). Nothing else is rewarded.
+    Leaving the boundary counts as "too far" (-1). Nothing else is rewarded. An episode
+    ends exactly where the reward is not 0: at the light (+100, success) or out of range
+    (-1), as :func:`universal_rf` decides it, so reward and termination always agree.
 
     Returns:
         ``(reward, terminated, reached_light)`` arrays of the shape of ``light_dist``.
 
     """
-    reached = np.asarray(light_dist) <= rf.k_min
     reward = np.where(outside, REWARD_FAR, universal_rf(light_dist, rf.k_min, rf.k_max))
-    terminated = reached | outside | (np.asarray(light_dist) >= rf.k_max)
-    return reward, terminated, reached & ~outside
+    return reward, reward != 0.0, reward == REWARD_LIGHT
