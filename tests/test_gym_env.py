@@ -4,7 +4,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from support import ARENA_IDS
 
+from pipeline.arena.gym_env import ArenaEnv
 from pipeline.arena.layout import LayoutError
+from pipeline.config import load_group
 
 
 @pytest.mark.parametrize("env_id", ARENA_IDS)
@@ -104,3 +106,43 @@ def test_leaving_the_boundary_pays_minus_1_and_terminates():
     env.reset(options={"pose": (2.0, 0.02, -np.pi / 2)})
     _, reward, terminated, _, info = env.step(0)
     assert (reward, terminated, info["reached_light"]) == (-1.0, True, False)
+
+
+def ended_episode(end: str) -> ArenaEnv:
+    """An Open arena env whose episode just ended by ``end`` (terminated or truncated)."""
+    rf = {**load_group("rf", "universal"), "max_steps": 2}
+    env = ArenaEnv("open", rf=rf)
+    lx, ly = env.layout.light
+    env.reset(options={"pose": (lx - 0.22, ly, 0.0) if end == "terminated" else (2.0, 1.0, 0.0)})
+    for _ in range(2):
+        *_, terminated, truncated, _ = env.step(0)
+        if terminated or truncated:
+            break
+    assert (terminated, truncated) == (end == "terminated", end == "truncated")
+    return env
+
+
+@pytest.mark.parametrize("end", ["terminated", "truncated"])
+def test_step_after_the_episode_ended_needs_a_reset(end):
+    env = ended_episode(end)
+    pose = env.pose
+    for _ in range(2):
+        with pytest.raises(gym.error.ResetNeeded, match=r"call reset\(\)"):
+            env.step(0)
+    assert env.pose == pose  # the robot did not move
+    env.reset(options={"pose": (2.0, 1.0, 0.0)})
+    _, reward, terminated, truncated, _ = env.step(0)
+    assert (reward, terminated, truncated) == (0.0, False, False)
+    env.close()
+
+
+def test_step_after_the_episode_ended_needs_a_reset_through_gym_make():
+    env = gym.make("urf/Open-v0")
+    lx, ly = env.unwrapped.layout.light
+    env.reset(options={"pose": (lx - 0.22, ly, 0.0)})
+    assert env.step(0)[2]  # terminated at the light
+    with pytest.raises(gym.error.ResetNeeded, match=r"call reset\(\)"):
+        env.step(0)
+    env.reset(seed=0)
+    env.step(0)
+    env.close()

@@ -32,6 +32,8 @@ class ArenaEnv(gym.Env):
 
     ## Episode end
     Terminated at the light or outside the boundary; truncated after ``max_steps`` ticks.
+    Once an episode has ended, :meth:`step` raises ``gymnasium.error.ResetNeeded`` (and
+    leaves the robot where it is) until :meth:`reset`.
 
     ## Reset
     ``reset(seed=..., options={"pose": (x, y, yaw)})`` places the robot exactly there
@@ -62,6 +64,7 @@ class ArenaEnv(gym.Env):
         high = np.array([diag + 1.0, np.pi] + [robot.sensor_range] * n, dtype=np.float32)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Discrete(robot.n_actions)
+        self._ended = False  # the episode terminated or was truncated: reset() first
 
     @property
     def layout(self) -> Layout:
@@ -98,13 +101,19 @@ class ArenaEnv(gym.Env):
         else:
             pose = self._batch.sample_starts(self.np_random, 1)
         self._obs = self._batch.reset(np.array([0]), pose)[0].copy()
+        self._ended = False
         return self._obs.copy(), {}
 
     def step(self, action: int):
         """Move the robot by ``action``; returns ``(obs, reward, terminated, truncated, info)``."""
         if not self.action_space.contains(action):
             raise ValueError(f"action must be one of 0..{self.action_space.n - 1}, got {action!r}")
+        if self._ended:
+            raise gym.error.ResetNeeded(
+                "step() after the episode ended (terminated or truncated): call reset() first"
+            )
         out = self._batch.step(np.array([int(action)]))
+        self._ended = bool(out.terminated[0] or out.truncated[0])
         info = {"reached_light": bool(out.reached[0]), "blocked": bool(out.blocked[0])}
         self._obs = out.obs[0].copy()
         return (
