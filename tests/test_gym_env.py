@@ -146,3 +146,37 @@ def test_step_after_the_episode_ended_needs_a_reset_through_gym_make():
     env.reset(seed=0)
     env.step(0)
     env.close()
+
+
+HOLE_CORNER = np.array([1.3, 2.05])  # wall_hole: the upper corner of the right wall at the hole
+
+
+def stuck_at_the_hole_corner(env, start):
+    """Drive the robot from ``start`` (x, y) into the hole's corner until three moves in a
+    row are refused, then turn left, left, right, right against it (all refused)."""
+    x, y = start
+    env.reset(options={"pose": (x, y, float(np.arctan2(*(HOLE_CORNER - start)[::-1])))})
+    refused = 0
+    while refused < 3:
+        *_, info = env.step(0)
+        refused = refused + 1 if info["blocked"] else 0
+    for action in (1, 1, 2, 2):
+        *_, terminated, truncated, info = env.step(action)
+        assert info["blocked"] and not (terminated or truncated)
+    return np.array(env.pose[:2])
+
+
+# starts from which PyBullet 3.2.7 kept a stale -2.2 m penetration of the corner after the reset
+@pytest.mark.parametrize("start", [(0.7, 2.6), (0.75, 2.6), (0.8, 2.5), (1.05, 2.3), (1.15, 2.2)])
+def test_a_free_pose_far_from_where_the_robot_was_stuck_is_accepted(start):
+    env = gym.make("urf/WallHole-v0").unwrapped
+    stuck = stuck_at_the_hole_corner(env, np.array(start))
+    assert np.linalg.norm(stuck - HOLE_CORNER) < env.robot_radius + 0.05  # a step from it
+    # 2 m away, through the wall on the line from the robot to the corner: a start pose
+    far = stuck + 2.0 * (HOLE_CORNER - stuck) / np.linalg.norm(HOLE_CORNER - stuck)
+    assert env.layout.inside(far) and env.layout.clearance(far) > 0.5
+    env.reset(options={"pose": (*far, 0.0)})
+    assert env.pose[:2] == pytest.approx(tuple(far))
+    *_, info = env.step(0)  # and it moves from there
+    assert not info["blocked"]
+    env.close()

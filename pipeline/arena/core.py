@@ -2,10 +2,12 @@
 
 Each copy has its own robot. A tick turns every robot by its action's angle, proposes a
 step forward, and asks PyBullet's collision detection (one ``performCollisionDetection``
-and one ``getContactPoints`` for all K robots) which proposals would overlap an obstacle;
-those robots keep their position (they still turn). The sensor rays of all K robots are
-then cast in one ``rayTestBatch`` call. Poses and observations are numpy arrays in the
-copy's own coordinates (every copy sees the same layout, shifted far apart in the world).
+and one ``getContactPoints`` for all K robots, then ``getClosestPoints`` for each pair
+listed as penetrating, which answers from the current poses alone) which proposals would
+overlap an obstacle; those robots keep their position (they still turn). The sensor rays
+of all K robots are then cast in one ``rayTestBatch`` call. Poses and observations are
+numpy arrays in the copy's own coordinates (every copy sees the same layout, shifted far
+apart in the world).
 
 Culling (``BatchedArena.cull``, on by default): PyBullet is asked only what it could answer
 with a hit. Every obstacle is held by a rectangle (a cylinder by its square, a wall by its
@@ -169,18 +171,30 @@ class BatchedArena:
         self._spent("move", t0)
 
     def _overlapping(self, idx: np.ndarray) -> np.ndarray:
-        """Bool mask over ``idx``: which robots now overlap an obstacle (PyBullet contacts)."""
+        """Bool mask over ``idx``: which robots now overlap an obstacle (PyBullet contacts).
+
+        The contact manifolds of ``getContactPoints`` name the candidate pairs: every pair
+        that penetrates now, but also pairs that penetrated at an earlier pose. A manifold
+        keeps its old points, moved with the robot and measured along their old normal,
+        and the broadphase drops a pair that separated only a few pairs at a time: after
+        a robot was stuck at the corner of the hole in ``wall_hole``, a robot reset 2 m
+        away, through the wall, still had a -2.2 m "penetration" of that corner.
+        ``getClosestPoints`` computes each candidate pair afresh from the current poses,
+        and only its answer counts.
+        """
+        cid, copy_of_body = self._cid, self._copy_of_body
         t0 = time.perf_counter()
-        p.performCollisionDetection(physicsClientId=self._cid)
-        contacts = p.getContactPoints(physicsClientId=self._cid)
-        self._spent("collision", t0)
+        p.performCollisionDetection(physicsClientId=cid)
+        contacts = p.getContactPoints(physicsClientId=cid)
+        candidates = {(c[1], c[2]) for c in contacts if c[8] < 0.0}  # distance < 0: penetration
         hit = np.zeros(self.copies, dtype=bool)
-        for contact in contacts:
-            if contact[8] < 0.0:  # contactDistance < 0: penetration
-                for body in (contact[1], contact[2]):
-                    k = self._copy_of_body.get(body)
-                    if k is not None:
-                        hit[k] = True
+        for a, b in candidates:
+            for robot, other in ((a, b), (b, a)):
+                k = copy_of_body.get(robot)
+                if k is not None and not hit[k]:
+                    now = p.getClosestPoints(robot, other, 0.0, physicsClientId=cid)
+                    hit[k] = any(c[8] < 0.0 for c in now)
+        self._spent("collision", t0)
         return hit[idx]
 
     def overlapping(self, idx: np.ndarray, pose: np.ndarray) -> np.ndarray:
