@@ -23,6 +23,7 @@ from pipeline.rewards import REWARD_FAR, REWARD_LIGHT, UniversalRF, episode_outc
 
 ARENAS = known_options("arena")
 RF = UniversalRF(**{k: load_group("rf", "universal")[k] for k in ("k_min", "k_max", "max_steps")})
+STEP = float(load_group("robot", "default")["step"])  # of a forward move
 NEIGHBOURS = 3  # nextafter steps on each side of a threshold, in each precision
 DIRECTIONS = 512  # boundary poses per distance
 MIN_POSES = 10_000
@@ -118,11 +119,10 @@ def test_eq1_agrees_with_termination_for_any_thresholds(k_min, gap, offsets, out
 def boundary_starts(env: ArenaEnv) -> list[tuple[float, float, float]]:
     """Start poses one forward step from a boundary distance to the light, facing it."""
     lx, ly = env.layout.light
-    step = env._batch.robot.step
     starts = []
     for a in np.linspace(0.0, 2 * np.pi, 24, endpoint=False):
         for d in near_threshold(RF.k_min):
-            r = d + step
+            r = d + STEP
             starts.append((lx + r * np.cos(a), ly + r * np.sin(a), float(a + np.pi)))
     return starts
 
@@ -130,11 +130,10 @@ def boundary_starts(env: ArenaEnv) -> list[tuple[float, float, float]]:
 def edge_starts(env: ArenaEnv) -> list[tuple[float, float, float]]:
     """Start poses one forward step from the boundary, facing out of it."""
     xmin, ymin, xmax, ymax = env.layout.boundary
-    step = env._batch.robot.step
     starts = []
     for t in (0.3, 0.5, 0.7):
         x, y = xmin + t * (xmax - xmin), ymin + t * (ymax - ymin)
-        for e in around(step, np.float64, n=2):
+        for e in around(STEP, np.float64, n=2):
             starts += [(xmin + e, y, np.pi), (xmax - e, y, 0.0)]
             starts += [(x, ymin + e, -np.pi / 2), (x, ymax - e, np.pi / 2)]
     return starts
@@ -149,7 +148,7 @@ def test_real_steps_at_the_thresholds_pay_as_they_end(arena):
             env.reset(options={"pose": start})
         except LayoutError:  # an obstacle or wall there
             continue
-        obs, reward, terminated, truncated, info = env.step(0)
+        obs, reward, terminated, _, info = env.step(0)
         light_dist.append(obs[0])
         outside.append(not env.layout.inside(np.array(env.pose[:2]))[()])
         got.append((reward, terminated, info["reached_light"]))
@@ -157,9 +156,9 @@ def test_real_steps_at_the_thresholds_pay_as_they_end(arena):
     reward, terminated, reached = (np.array(x) for x in zip(*got, strict=True))
     light_dist, outside = np.array(light_dist, np.float32), np.array(outside)
     check_eq1(reward, terminated, reached, light_dist, outside)
-    for actual, pure in zip(got, zip(*episode_outcome(light_dist, outside, RF), strict=True),
-                            strict=True):  # fmt: skip
-        assert actual == tuple(pure)
+    pure = episode_outcome(light_dist, outside, RF)  # the simulator's steps are the function's
+    for got_one, want in zip((reward, terminated, reached), pure, strict=True):
+        np.testing.assert_array_equal(got_one, want)
     at = light_dist == np.float32(RF.k_min)  # the step that ends exactly on the threshold
     assert np.any(at) and np.all(reward[at] == REWARD_LIGHT)
     assert np.any(light_dist > np.float32(RF.k_min)) and np.any(reward == 0.0)
