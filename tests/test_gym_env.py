@@ -6,7 +6,7 @@ from support import ARENA_IDS
 
 from pipeline.arena.gym_env import ArenaEnv
 from pipeline.arena.layout import LayoutError
-from pipeline.config import load_group
+from pipeline.core.config import load_group
 
 
 @pytest.mark.parametrize("env_id", ARENA_IDS)

@@ -18,8 +18,8 @@ from hypothesis import strategies as st
 from pipeline.arena.gym_env import ArenaEnv
 from pipeline.arena.layout import LayoutError, load_layout
 from pipeline.arena.robot import light_sensor
-from pipeline.config import known_options, load_group
-from pipeline.rewards import REWARD_FAR, REWARD_LIGHT, UniversalRF, episode_outcome
+from pipeline.core.config import known_options, load_group
+from pipeline.rewards.universal import REWARD_FAR, REWARD_LIGHT, UniversalRF, episode_outcome
 
 ARENAS = known_options("arena")
 RF = UniversalRF(**{k: load_group("rf", "universal")[k] for k in ("k_min", "k_max", "max_steps")})
