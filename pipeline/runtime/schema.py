@@ -24,6 +24,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from pipeline.agents import registry
+from pipeline.agents.limits import check_limits
 from pipeline.arena.schema import ArenaSchema, RFSchema, RobotSchema
 from pipeline.core.config import known_options
 from pipeline.skills.h2.measures import H2Settings
@@ -257,8 +258,9 @@ def check_values(cfg: DictConfig) -> None:
     Keys no schema declares; mandatory values left unset; NaN or infinity anywhere; the
     :data:`BOUNDS` (a negative ``seed``, evaluation sizes below 1, Ray settings that could
     only fail after Ray started); ``parallel.address`` without workers, which would be
-    ignored. Ranges of the agents, the arena and the RF are checked by their own
-    constructors.
+    ignored; the upper bounds of :func:`~pipeline.agents.limits.check_limits` (PyBullet's
+    ray batch, a local Ray's CPUs, a week of steps). Ranges of the agents, the arena and the
+    RF are checked by their own constructors.
     """
     for key in unknown_keys(cfg):
         raise ValueError(
@@ -279,6 +281,7 @@ def check_values(cfg: DictConfig) -> None:
             f"parallel.address={parallel.address} is set but parallel.workers is 0 (no Ray "
             "workers): add parallel=ray (or parallel.workers=N)"
         )
+    check_limits(cfg)
 
 
 def register() -> None:
