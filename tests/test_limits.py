@@ -1,7 +1,7 @@
 """Upper bounds of a training job (pipeline/agents/limits.py): one line, before any work.
 
-Budgets and sizes beyond what PyBullet, a local Ray or a week can take are refused before
-the arena is built, Ray starts or an MLflow run exists.
+Budgets and sizes beyond what PyBullet, a local Ray, a week or the memory of the machine
+can take are refused before the arena is built, Ray starts or an MLflow run exists.
 """
 
 import os
@@ -12,10 +12,15 @@ import pybullet
 import pytest
 from support import compose_config, run_module
 
-from pipeline.agents.limits import MAX_STEPS, RAY_BATCH
+from pipeline.agents import limits
+from pipeline.agents.limits import MAX_STEPS, RAY_BATCH, check_memory, train_needs
+from pipeline.agents.registry import schemas
 from pipeline.schema import check_values
+from pipeline.stages import run_or_exit
+from pipeline.stages.train import run
 
 SMOKE = ["experiment=smoke"]
+GB = 10**9
 SENSORS_30 = "robot.sensor_angles=[" + ",".join(f"{i / 10}" for i in range(30)) + "]"
 
 
@@ -72,6 +77,10 @@ def contention():
             f"error: parallel.workers must be <= {os.cpu_count()} with a local Ray of "
             f"{os.cpu_count()} CPUs (os.cpu_count())",
         ),
+        (
+            ["arena.copies=1", "agent.total_steps=20000000000"],
+            "error: agent.total_steps must be <= ",  # the learner's list of rounds: 2 TB
+        ),
     ],
 )
 def test_cli_refuses_what_the_machine_cannot_do_in_one_line_within_seconds(
@@ -80,6 +89,91 @@ def test_cli_refuses_what_the_machine_cannot_do_in_one_line_within_seconds(
     line, elapsed, cpu = refused_cli(tmp_path, *overrides)
     assert line.startswith(message), line
     assert cpu < 10 and elapsed < 10 * contention(), (elapsed, cpu)
+
+
+@pytest.fixture
+def memory(monkeypatch):
+    """This machine with ``available`` bytes of memory free (8 GB unless set)."""
+
+    class Memory:
+        available = 8 * GB
+
+    monkeypatch.setattr(limits, "available_memory", lambda: Memory.available)
+    return Memory
+
+
+def needs(*overrides):
+    cfg = compose_config(*overrides)
+    return train_needs(cfg, schemas()[str(cfg.agent.name)].from_dict(cfg.agent))
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (  # the tabular learner's list of rounds and learning curve
+            ["arena.copies=1", "agent.total_steps=20000000000"],
+            "agent.total_steps must be <= ",
+        ),
+        (["agent.log_every_steps=0", "agent.total_steps=2000000000"], "agent.total_steps must be"),
+        ([SENSORS_30], "robot.sensor_angles=30 sensors: the Q-table (42949672960 states"),
+        (["agent=dqn", "agent.buffer.size=1000000000"], "agent.buffer.size must be <= "),
+        (
+            ["agent=dqn", "agent.network.hidden=[100000,100000]"],
+            "agent.network.hidden=[100000, 100000]: the networks (10001600003 parameters",
+        ),
+        (["agent=dqn", "agent.collector.ticks_per_batch=10000000"], "agent.collector.ticks_per"),
+        (["agent=dqn", "agent.buffer.batch_size=10000000"], "agent.buffer.batch_size must be <="),
+        (  # 100 Ray workers' processes: the CPUs are there, their memory is not
+            ["parallel=ray", "parallel.workers=100", "parallel.num_cpus=100"],
+            "parallel.workers must be <= ",
+        ),
+        (["eval.episodes=200000000", "rf.max_steps=1"], "eval.episodes must be <= "),
+    ],
+)
+def test_memory_beyond_the_available_is_refused_in_one_line_before_any_work(
+    memory, tmp_path, overrides, message
+):
+    cfg = compose_config(*SMOKE, "tracking=off", f"out_dir={tmp_path}/out", *overrides)
+    t0 = time.perf_counter()
+    with pytest.raises(SystemExit) as ended:
+        run_or_exit(run, cfg)
+    elapsed = time.perf_counter() - t0
+    line = str(ended.value)
+    assert line.startswith(f"error: {message}"), line
+    assert "\n" not in line and "of memory are available" in line
+    assert "8.0 GB of memory are available" in line
+    assert not (tmp_path / "out").exists()
+    assert elapsed < 10, elapsed
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["arena.copies=1", "agent.total_steps=20000000000"],
+        ["agent=dqn", "agent.buffer.size=1000000000"],
+        ["parallel=ray", "parallel.workers=100", "parallel.num_cpus=100"],
+        ["agent=dqn", "parallel=ray", "parallel.workers=50", "parallel.num_cpus=50"],
+    ],
+)
+def test_the_bound_named_is_the_largest_value_that_fits(memory, overrides):
+    with pytest.raises(ValueError) as refused:
+        check_memory(needs(*overrides), memory.available)
+    key, _, rest = str(refused.value).partition(" must be <= ")
+    bound = int(rest.split()[0])
+    check_memory(needs(*overrides, f"{key}={bound}"), memory.available)
+    above = bound + 1 + bound // 10**6  # within rounding: a curve point per log_every_steps
+    with pytest.raises(ValueError, match=f"{key} must be <= "):
+        check_memory(needs(*overrides, f"{key}={above}"), memory.available)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "most"),
+    [([], 1), (["agent=dqn"], 1.5), (["parallel=ray"], 2), (["agent=dqn", "parallel=ray"], 3)],
+)
+def test_the_study_s_configs_need_a_few_gigabytes_at_most(overrides, most):
+    found = sum(n.nbytes for n in needs(*overrides))
+    assert 0.3 * GB < found < most * GB
+    check_memory(needs(*overrides))  # and this machine has them
 
 
 def test_refusals_of_the_value_checks_name_the_key_and_the_bound(tmp_path):

@@ -5,10 +5,11 @@ Imports nothing heavy: the config dataclasses are Hydra's schemas too (``pipelin
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from omegaconf import MISSING
 
+from pipeline.agents.limits import CURVE_POINT_BYTES, JobShape, Need
 from pipeline.core.config import structured
 
 
@@ -20,7 +21,16 @@ def require(ok: bool, key: str, what: str, value: Any) -> None:
 
 @dataclass
 class LearnerConfig:
-    """The keys every agent has (``conf/agent/*.yaml``); an agent's config extends it."""
+    """The keys every agent has (``conf/agent/*.yaml``); an agent's config extends it.
+
+    The class attributes are the memory of the agent's processes (a training job's, a Ray
+    worker's) and the PyBullet clients of an in-process job, for
+    :func:`pipeline.agents.limits.train_needs`.
+    """
+
+    PROCESS_BYTES: ClassVar[int] = 300_000_000
+    WORKER_BYTES: ClassVar[int] = 200_000_000
+    LOCAL_ARENAS: ClassVar[int] = 1
 
     name: str = MISSING
     total_steps: int = MISSING  # robot-steps (env frames) over all copies and workers
@@ -38,6 +48,25 @@ class LearnerConfig:
             require(getattr(self, key) >= 0, key, "must be >= 0", getattr(self, key))
         choices = ("success", "return")
         require(self.select_by in choices, "select_by", f"must be one of {choices}", self.select_by)
+
+    def needs(self, job: JobShape) -> list[Need]:
+        """The memory the learner keeps besides its processes and arenas: its learning curve.
+
+        One point per ``log_every_steps``, at most one per tick of all the copies.
+        """
+        per_point = max(self.log_every_steps, job.copies * max(job.workers, 1))
+        points = self.total_steps // per_point + 1
+        what = f"the learning curve ({points} points of ~{CURVE_POINT_BYTES} B)"
+        bytes_per_step = CURVE_POINT_BYTES / per_point
+        return [
+            Need(
+                "agent.total_steps",
+                self.total_steps,
+                points * CURVE_POINT_BYTES,
+                what,
+                bytes_per_step,
+            )
+        ]
 
     @classmethod
     def from_dict(cls, agent: Mapping[str, Any]) -> Any:

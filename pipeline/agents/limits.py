@@ -16,6 +16,12 @@ Each is refused with one line that names the key, its bound and why:
   process, a week at the fastest rate measured (:data:`STEPS_PER_S`): ``agent.total_steps``
   (x the W workers, if any), and the greedy episodes of the evaluation and of the policy
   selection, counted as if every one ran to ``rf.max_steps``.
+* **Memory** (:func:`check_memory` of :func:`train_needs`): what the config makes the job
+  hold at once, against the memory available now (:func:`available_memory`). The sizes are
+  measured on this machine's kind (below, and the agents' config classes:
+  :meth:`~pipeline.agents.learner_config.LearnerConfig.needs`); the refused key is the one
+  whose needs are largest, with the largest value that would fit where the need grows in
+  proportion to it.
 
 Imports nothing heavy: :func:`check_limits` runs in every stage, before the stage's work.
 """
@@ -23,6 +29,8 @@ Imports nothing heavy: :func:`check_limits` runs in every stage, before the stag
 import math
 import os
 import sys
+from collections.abc import Iterable
+from dataclasses import dataclass
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
@@ -39,6 +47,70 @@ WEEK_S = 7 * 24 * 3600
 #: Robot-steps one collecting process may be asked for: a week at :data:`STEPS_PER_S`
 #: (30,240,000,000; the study's budgets are 1,000,000 and 300,000).
 MAX_STEPS = STEPS_PER_S * WEEK_S
+#: Bytes of one PyBullet client, and of each body in it (measured: 32.5 MB for a client of
+#: one copy; 8,000 copies of ``obstacles`` (8 bodies each) took 1,089 MB, of ``corridor``
+#: (6) 479 MB, of ``open`` (1) 166 MB, so 9.3-16.6 kB a body).
+CLIENT_BYTES = 33_000_000
+BODY_BYTES = 20_000
+#: A local Ray's own processes (GCS, raylet, dashboard, agents: 595 MB measured).
+RAY_BYTES = 600_000_000
+#: The MLflow tracker process (``python -m pipeline.tracking``: 242 MB measured).
+TRACKER_BYTES = 300_000_000
+#: One learning-curve point: a dict of 8-10 floats (550-650 B measured), kept with its
+#: copies for the CSV and the tracker.
+CURVE_POINT_BYTES = 1_000
+#: One greedy episode of an evaluation: its start (24 B), outcome, return and length.
+EPISODE_BYTES = 64
+#: One recorded pose of a trajectory (a numpy array of 3 floats: 136 B).
+POSE_BYTES = 140
+
+
+@dataclass(frozen=True)
+class Need:
+    """Memory (bytes) the job needs for one thing, and the config key it grows with.
+
+    ``per_unit``: bytes more per unit more of the key's value where the need grows linearly
+    with it (then a refusal gives the largest value that fits), else 0; ``slopes``: the
+    same for other keys it grows with, as ``(key, bytes per unit)`` pairs.
+    """
+
+    key: str
+    value: Any
+    nbytes: float
+    what: str
+    per_unit: float = 0.0
+    slopes: tuple[tuple[str, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class JobShape:
+    """What an agent's memory needs depend on besides its own config."""
+
+    copies: int  # K, arena.copies
+    n_sensors: int  # len(robot.sensor_angles)
+    n_actions: int  # len(robot.actions)
+    workers: int  # W Ray workers, parallel.workers (0: in-process)
+    round_ticks: int  # parallel.round_ticks
+
+
+def available_memory() -> int:
+    """Bytes of memory a new job can use now: ``MemAvailable`` (Linux), else all of it."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def size(nbytes: float) -> str:
+    """``1.6 TB``, ``22.3 GB``, ``410 MB``."""
+    for unit, scale in (("TB", 1e12), ("GB", 1e9)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.1f} {unit}"
+    return f"{nbytes / 1e6:.0f} MB"
 
 
 def _in_ray() -> bool:
@@ -120,3 +192,96 @@ def check_limits(cfg: DictConfig) -> None:
     if parallel is not None:
         _check_cpus(parallel)
     _check_steps(cfg, int(parallel.workers) if parallel is not None else 0)
+
+
+def train_needs(cfg: DictConfig, config: Any) -> list[Need]:
+    """The memory needs of training ``config`` (the agent's validated config) as ``cfg`` says.
+
+    The processes (the job's, the tracker, a local Ray and its W workers, whose sizes the
+    agent's config class gives), the PyBullet clients with their bodies (the job's arena,
+    any arena of its own collector, one per Ray worker), the evaluation, and the agent's own
+    (:meth:`~pipeline.agents.learner_config.LearnerConfig.needs`).
+    """
+    arena, parallel = cfg.arena, cfg.parallel
+    workers, copies = int(parallel.workers), max(int(arena.copies), 1)  # 0: the arena refuses
+    shape = JobShape(
+        copies=copies,
+        n_sensors=len(cfg.robot.sensor_angles),
+        n_actions=len(cfg.robot.actions),
+        workers=workers,
+        round_ticks=int(parallel.round_ticks),
+    )
+    bodies = len(arena.cylinders) + len(arena.walls) + 1  # the obstacles and the robot
+    clients = workers + 1 if workers else int(getattr(config, "LOCAL_ARENAS", 1))
+    worker_bytes = getattr(config, "WORKER_BYTES", 0)
+    tracking = bool(OmegaConf.select(cfg, "tracking.enabled"))
+    record = min(int(cfg.eval.trajectories), int(cfg.eval.episodes))
+    needs = [
+        Need(
+            "agent.name",
+            config.name,
+            getattr(config, "PROCESS_BYTES", 0) + (TRACKER_BYTES if tracking else 0),
+            "the job's process" + (" and its MLflow tracker" if tracking else ""),
+        ),
+        Need(
+            "parallel.workers",
+            workers,
+            workers * worker_bytes + (RAY_BYTES if workers else 0),
+            f"a local Ray and its workers ({size(worker_bytes)} each)",
+            worker_bytes,
+        ),
+        Need(
+            "arena.copies",
+            copies,
+            clients * (CLIENT_BYTES + copies * bodies * BODY_BYTES),
+            f"{clients} PyBullet client(s), {bodies} bodies a copy ({BODY_BYTES // 1000} kB each)",
+            clients * bodies * BODY_BYTES,
+            (("parallel.workers", CLIENT_BYTES + copies * bodies * BODY_BYTES),) if workers else (),
+        ),
+        Need(
+            "eval.episodes",
+            int(cfg.eval.episodes),
+            int(cfg.eval.episodes) * EPISODE_BYTES,
+            f"the greedy evaluation ({EPISODE_BYTES} B an episode)",
+            EPISODE_BYTES,
+        ),
+        Need(
+            "eval.trajectories",
+            int(cfg.eval.trajectories),
+            record * (int(cfg.rf.max_steps) + 1) * POSE_BYTES,
+            f"the recorded trajectories (up to rf.max_steps poses of {POSE_BYTES} B each)",
+            (int(cfg.rf.max_steps) + 1) * POSE_BYTES,
+        ),
+    ]
+    if hasattr(config, "needs"):
+        needs += config.needs(shape)
+    return needs
+
+
+def check_memory(needs: Iterable[Need], available: int | None = None) -> None:
+    """Refuse needs beyond ``available`` bytes (default :func:`available_memory`).
+
+    Names the key whose needs are largest; where they grow linearly with its value, the
+    largest value that fits (the others as they are).
+    """
+    needs = list(needs)
+    available = available_memory() if available is None else available
+    total = sum(n.nbytes for n in needs)
+    if total <= available:
+        return
+    by_key: dict[str, list[Need]] = {}
+    for n in needs:
+        by_key.setdefault(n.key, []).append(n)
+    key, group = max(by_key.items(), key=lambda item: sum(n.nbytes for n in item[1]))
+    mine, slope = sum(n.nbytes for n in group), sum(n.per_unit for n in group)
+    slope += sum(per_unit for n in needs for other, per_unit in n.slopes if other == key)
+    what = "; ".join(n.what for n in group)
+    value = group[0].value
+    tail = (
+        f"{what} would need {size(mine)}, and the job {size(total)} in all, but "
+        f"{size(available)} of memory are available"
+    )
+    bound = math.floor(value + (available - total) / slope) if slope else 0
+    if bound >= 1:
+        raise ValueError(f"{key} must be <= {bound} on this machine now, got {value}: {tail}")
+    raise ValueError(f"{key}={value}: {tail}")

@@ -17,6 +17,7 @@ from omegaconf import DictConfig
 
 from pipeline.agents import registry
 from pipeline.agents.base import Agent, Trained, TrainJob
+from pipeline.agents.limits import check_memory, train_needs
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.evaluate import Evaluation, evaluate
 from pipeline.arena.figures import arena_figure, learning_curve_figure, trajectories_figure
@@ -28,10 +29,20 @@ log = logging.getLogger(__name__)
 
 
 def build(cfg: DictConfig) -> tuple[ArenaBatch, Agent, Any]:
-    """Validate the config and build the arena batch, the agent and its config (fails fast)."""
-    agent = registry.get(str(cfg.agent.name))
+    """Validate the config and build the arena batch, the agent and its config (fails fast).
+
+    A config that needs more memory than is available is refused before the arena is built,
+    and a built-in agent's before its plugin is imported (the DQN's imports torch: seconds).
+    """
+    name = str(cfg.agent.name)
+    schema = registry.schemas().get(name)
+    if schema is not None:
+        check_memory(train_needs(cfg, schema.from_dict(cfg.agent)))
+    agent = registry.get(name)
     config = agent.config(cfg.agent)
     agent.check_resume(checkpoint_dir(cfg.out_dir), bool(cfg.resume))
+    if schema is None:
+        check_memory(train_needs(cfg, config))
     batch = make_arena_batch(
         container(cfg.arena),
         robot=container(cfg.robot),

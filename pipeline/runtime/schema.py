@@ -260,7 +260,8 @@ def check_values(cfg: DictConfig) -> None:
     only fail after Ray started); ``parallel.address`` without workers, which would be
     ignored; the upper bounds of :func:`~pipeline.agents.limits.check_limits` (PyBullet's
     ray batch, a local Ray's CPUs, a week of steps). Ranges of the agents, the arena and the
-    RF are checked by their own constructors.
+    RF are checked by their own constructors; the memory a training job needs, by the train
+    stage (:func:`~pipeline.agents.limits.train_needs`).
     """
     for key in unknown_keys(cfg):
         raise ValueError(

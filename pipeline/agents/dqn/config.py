@@ -6,12 +6,13 @@ naming the key as ``agent.<block>.<key>``). Imports nothing heavy (no torch).
 """
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from omegaconf import MISSING
 
 from pipeline.agents.learner_config import LearnerConfig
 from pipeline.agents.learner_config import require as _require
+from pipeline.agents.limits import JobShape, Need
 
 LOSS_FUNCTIONS = ("l1", "l2", "smooth_l1")
 
@@ -118,7 +119,15 @@ class CheckpointConfig:
 
 @dataclass
 class DQNConfig(LearnerConfig):
-    """``conf/agent/dqn.yaml``."""
+    """``conf/agent/dqn.yaml``.
+
+    Its processes import torch (568 MB measured for a job, 503 MB for a Ray worker); an
+    in-process job collects from an arena of its own beside the one that evaluates.
+    """
+
+    PROCESS_BYTES: ClassVar[int] = 600_000_000
+    WORKER_BYTES: ClassVar[int] = 500_000_000
+    LOCAL_ARENAS: ClassVar[int] = 2
 
     name: str = "dqn"
     torch_threads: int = 1
@@ -132,3 +141,57 @@ class DQNConfig(LearnerConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         _positive("", self, "torch_threads")
+
+    def needs(self, job: JobShape) -> list[Need]:
+        """The learning curve; the replay buffer; the networks; a batch; collected batches.
+
+        Sizes as measured: a stored transition is the observation and the next one (float32),
+        the action (int64), reward (float32), done and terminated (bool), and with n-step
+        returns ``steps_to_next_obs`` (int64): 110 B at 11 observations. TorchRL allocates
+        the buffer whole at the first batch. A collected frame holds 149 B at 11 observations
+        (both observations, the Q-values, ...), kept up to three times (collector, n-step
+        post-processing, the buffer's selection) and twice more per Ray worker (the batch in
+        flight and the one received). The networks: the net, the target, the gradients,
+        Adam's two moments and the selected snapshot, and a copy per Ray worker (float32).
+        """
+        n_obs = 2 + job.n_sensors
+        transition = 8 * n_obs + 14 + (8 if self.loss.n_steps > 1 else 0)
+        widths = [n_obs, *self.network.hidden, job.n_actions]
+        params = sum((a + 1) * b for a, b in zip(widths, widths[1:], strict=False))
+        nets = 6 + job.workers
+        activation = sum(widths) * 4 * 6  # a sample's forward and backward passes
+        frame = 8 * n_obs + 61
+        per_tick = job.copies * frame * (3 + 2 * job.workers)
+        needs = super().needs(job)
+        needs += [
+            Need(
+                "agent.buffer.size",
+                self.buffer.size,
+                self.buffer.size * transition,
+                f"the replay buffer ({transition} B a transition)",
+                transition,
+            ),
+            Need(
+                "agent.network.hidden",
+                list(self.network.hidden),
+                params * 4 * nets,
+                f"the networks ({params} parameters x 4 B, {nets} copies)",
+                slopes=(("parallel.workers", params * 4),),
+            ),
+            Need(
+                "agent.buffer.batch_size",
+                self.buffer.batch_size,
+                self.buffer.batch_size * activation,
+                f"a gradient step's activations ({activation} B a sample)",
+                activation,
+            ),
+            Need(
+                "agent.collector.ticks_per_batch",
+                self.collector.ticks_per_batch,
+                self.collector.ticks_per_batch * per_tick,
+                f"collected batches ({frame} B a frame, arena.copies frames a tick)",
+                per_tick,
+                (("parallel.workers", self.collector.ticks_per_batch * job.copies * frame * 2),),
+            ),
+        ]
+        return needs
