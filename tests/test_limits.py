@@ -214,6 +214,11 @@ def test_refusals_of_the_value_checks_name_the_key_and_the_bound(tmp_path):
     )
 
 
+def test_warmup_beyond_the_replay_buffer_is_refused():
+    with pytest.raises(ValueError, match=r"agent.buffer.warmup_frames must be <= agent.buffer"):
+        needs("agent=dqn", "agent.buffer.size=1000", "agent.buffer.warmup_frames=1001")
+
+
 def test_pybullet_answers_at_most_ray_batch_rays_at_once():
     assert pybullet.MAX_RAY_INTERSECTION_BATCH_SIZE == RAY_BATCH + 1
     client = pybullet.connect(pybullet.DIRECT)

@@ -47,6 +47,13 @@ class BufferConfig:
         _require(
             self.warmup_frames >= 0, "buffer.warmup_frames", "must be >= 0", self.warmup_frames
         )
+        _require(
+            self.warmup_frames <= self.size,
+            "buffer.warmup_frames",
+            f"must be <= agent.buffer.size={self.size} (the buffer never holds more, so no "
+            "gradient step would follow)",
+            self.warmup_frames,
+        )
 
 
 @dataclass
