@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import http.client
 import json
 import os
 import sqlite3
@@ -25,6 +26,11 @@ CHECK_TIMEOUT_S = 3.0
 PROBE = "/api/2.0/mlflow/experiments/search?max_results=1"
 #: The experiment lookup of the start-up check (a deleted experiment is refused before work).
 GET_BY_NAME = "/api/2.0/mlflow/experiments/get-by-name?experiment_name="
+#: The tables the start-up check reads in a SQLite store: MLflow's schema version (alembic)
+#: and its experiments.
+MLFLOW_TABLES = ("alembic_version", "experiments")
+#: Bytes of a server's answer the start-up check reads.
+MAX_ANSWER = 65536
 #: The body of MLflow's 403 for a Host it does not allow (mlflow.server.security_utils).
 INVALID_HOST = b"Invalid Host header"
 #: Defaults for MLflow's HTTP client (the user's environment wins). MLflow's own defaults
@@ -72,26 +78,107 @@ def deleted_experiment(name: str, uri: str, experiment_id: str) -> str:
 def _deleted_id(s: Settings) -> str | None:
     """The id of experiment ``s.experiment`` if the store holds it deleted, else None.
 
-    Read without MLflow, before any work: SQLite read-only (MLflow's ``experiments``
-    table), a server through ``experiments/get-by-name``. Anything unexpected (no database
-    yet, no such table, an error answer) is None: MLflow decides later, in the tracker.
+    Opens the store for real, without MLflow, before any work. SQLite: read-only, through
+    SQL, MLflow's tables :data:`MLFLOW_TABLES` (a missing or empty database is a new store,
+    whose tables MLflow creates). A server: ``experiments/get-by-name``, which must answer
+    as MLflow does, with an ``experiment`` object or MLflow's ``error_code``
+    ``RESOURCE_DOES_NOT_EXIST`` (an experiment MLflow creates later); a 401 or 403 (a login)
+    is MLflow's to handle.
+
+    Raises:
+        ValueError: one line, for a file that is not an SQLite database, or not MLflow's
+            (corrupt, truncated, another program's), or a server that does not answer as
+            MLflow.
+
     """
+    if s.uri.startswith("sqlite:"):
+        return _sqlite_deleted_id(s)
+    url = f"{s.uri.rstrip('/')}{GET_BY_NAME}{quote(s.experiment)}"
     try:
-        if s.uri.startswith("sqlite:"):
-            path = _sqlite_path(s.uri)
-            if not path.is_file():
-                return None
-            query = "SELECT experiment_id, lifecycle_stage FROM experiments WHERE name = ?"
+        with urllib.request.urlopen(url, timeout=CHECK_TIMEOUT_S) as response:
+            status, body = response.status, response.read(MAX_ANSWER)
+    except urllib.error.HTTPError as e:
+        if e.code in (401, 403):
+            return None
+        status, body = e.code, e.read(MAX_ANSWER)
+    except (OSError, ValueError, http.client.HTTPException) as e:
+        reason = getattr(e, "reason", e)
+        raise ValueError(f"tracking server {s.uri} is not reachable ({reason}): {_FIX}") from None
+    try:
+        answer = json.loads(body)
+    except ValueError:
+        answer = None
+    found = answer.get("experiment") if isinstance(answer, dict) else None
+    code = answer.get("error_code") if isinstance(answer, dict) else None
+    if status == 200 and isinstance(found, dict) and "experiment_id" in found:
+        return str(found["experiment_id"]) if found.get("lifecycle_stage") == "deleted" else None
+    if status == 404 and code == "RESOURCE_DOES_NOT_EXIST":
+        return None
+    if isinstance(code, str):
+        message = " ".join(str(answer.get("message", "")).split())[:200]
+        raise ValueError(
+            f"tracking server {s.uri} answers GET {GET_BY_NAME}{quote(s.experiment)} with HTTP "
+            f"{status} {code}: {message}"
+        )
+    raise ValueError(
+        f"tracking server {s.uri} answers GET {GET_BY_NAME}{quote(s.experiment)} with HTTP "
+        f"{status} {body[:60]!r}, neither an experiment nor an MLflow error_code: is it an "
+        f"MLflow server? {_FIX}"
+    )
+
+
+def _sqlite_deleted_id(s: Settings) -> str | None:
+    """:func:`_deleted_id` of a SQLite store (see there)."""
+    path = _sqlite_path(s.uri)
+    if not path.is_file() or path.stat().st_size == 0:
+        return None  # a new store
+    query = "SELECT experiment_id, lifecycle_stage FROM experiments WHERE name = ?"
+    try:
+        with path.open("rb") as f:
+            if not _shared_lock(f):
+                return None  # another job's MLflow is opening it (creating its tables?)
             db = sqlite3.connect(f"{path.as_uri()}?mode=ro", uri=True, timeout=2.0)
             with contextlib.closing(db):
+                tables = {row[0] for row in db.execute("SELECT name FROM sqlite_master")}
+                if not tables:
+                    return None  # an empty database: MLflow creates its tables
+                missing = [t for t in MLFLOW_TABLES if t not in tables]
+                if missing:
+                    raise ValueError(
+                        f"tracking.uri {s.uri!r}: {path} is an SQLite database but not "
+                        f"MLflow's (no {' or '.join(missing)} table): point tracking.uri at "
+                        "MLflow's database or at a new file"
+                    )
+                db.execute("SELECT version_num FROM alembic_version").fetchall()
                 row = db.execute(query, (s.experiment,)).fetchone()
-            return str(row[0]) if row and row[1] == "deleted" else None
-        url = f"{s.uri.rstrip('/')}{GET_BY_NAME}{quote(s.experiment)}"
-        with urllib.request.urlopen(url, timeout=CHECK_TIMEOUT_S) as response:
-            exp = json.loads(response.read())["experiment"]
-        return str(exp["experiment_id"]) if exp.get("lifecycle_stage") == "deleted" else None
-    except (OSError, ValueError, KeyError, sqlite3.Error):
-        return None
+    except (sqlite3.Error, OSError) as e:
+        raise ValueError(
+            f"tracking.uri {s.uri!r}: {path} is not a readable MLflow database ({e}): a "
+            "corrupt or truncated file? Restore it from a backup, or point tracking.uri at a "
+            "new file"
+        ) from None
+    return str(row[0]) if row and row[1] == "deleted" else None
+
+
+def _shared_lock(f: Any) -> bool:
+    """Take a shared ``flock`` on ``f``, waiting up to :data:`CHECK_TIMEOUT_S`; whether taken.
+
+    A job's tracker holds it exclusively while its MLflow opens the store
+    (:func:`~pipeline.tracking.store._init_lock`): a database whose tables are being
+    created is not read half-made.
+    """
+    import fcntl
+    import time
+
+    deadline = time.monotonic() + CHECK_TIMEOUT_S
+    while True:
+        try:
+            fcntl.flock(f, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            return True
+        except BlockingIOError:
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.05)
 
 
 def _sqlite_path(uri: str) -> Path:
@@ -104,10 +191,11 @@ def check_tracking(tracking: Mapping[str, Any]) -> None:
 
     Checks the URI scheme, that a SQLite file's directory exists, and that a tracking
     server answers ``GET <uri>`` + :data:`PROBE` within :data:`CHECK_TIMEOUT_S` and accepts
-    the Host of ``uri``, and that the store does not hold ``tracking.experiment`` deleted
-    (:func:`_deleted_id`). A server asking for credentials (401) passes: MLflow's client
-    sends ``MLFLOW_TRACKING_USERNAME``/``_PASSWORD`` or ``_TOKEN`` itself. Does nothing when
-    tracking is off. Does not import MLflow.
+    the Host of ``uri``, that the store is MLflow's (a SQLite file read through SQL, a
+    server's answer to ``experiments/get-by-name``) and does not hold
+    ``tracking.experiment`` deleted (:func:`_deleted_id`). A server asking for credentials
+    (401) passes: MLflow's client sends ``MLFLOW_TRACKING_USERNAME``/``_PASSWORD`` or
+    ``_TOKEN`` itself. Does nothing when tracking is off. Does not import MLflow.
 
     Raises:
         ValueError: one line naming the URI and the fix.
