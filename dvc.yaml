@@ -91,6 +91,7 @@ stages:
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
       - pipeline/agents/learning.py
+      - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena
@@ -154,6 +155,7 @@ stages:
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
       - pipeline/agents/learning.py
+      - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena
@@ -228,6 +230,7 @@ stages:
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
       - pipeline/agents/learning.py
+      - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena
@@ -290,6 +293,7 @@ stages:
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
       - pipeline/agents/learning.py
+      - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena
@@ -349,6 +353,7 @@ stages:
       - pipeline/agents/dqn
       - pipeline/agents/learner_config.py
       - pipeline/agents/learning.py
+      - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
       - pipeline/arena

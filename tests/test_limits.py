@@ -15,8 +15,8 @@ from support import compose_config, run_module
 from pipeline.agents import limits
 from pipeline.agents.limits import MAX_STEPS, RAY_BATCH, check_memory, train_needs
 from pipeline.agents.registry import schemas
-from pipeline.schema import check_values
-from pipeline.stages import run_or_exit
+from pipeline.runtime.lifecycle import run_or_exit
+from pipeline.runtime.schema import check_values
 from pipeline.stages.train import run
 
 SMOKE = ["experiment=smoke"]

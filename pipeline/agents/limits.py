@@ -10,7 +10,7 @@ Each is refused with one line that names the key, its bound and why:
   none for :data:`~pipeline.arena.core.CULL_MIN_ROBOTS` copies or more, so it is not bound.
 * **The CPUs of a local Ray** (:func:`check_limits`; ``parallel.address`` unset, not in a
   Ray task): ``parallel.workers x parallel.cpus_per_worker`` must fit ``parallel.num_cpus``
-  or, unset, ``os.cpu_count()``: the placement group that :func:`pipeline.parallel.reserve`
+  or, unset, ``os.cpu_count()``: the placement group that :func:`pipeline.core.parallel.reserve`
   asks the local Ray for. A cluster's CPUs are Ray's to count.
 * **Time** (:func:`check_limits`): at most :data:`MAX_STEPS` robot-steps per collecting
   process, a week at the fastest rate measured (:data:`STEPS_PER_S`): ``agent.total_steps``
