@@ -6,6 +6,7 @@ leaves is recognised by its host and pid and removed by the next writer.
 
 import json
 import os
+import shutil
 import stat
 import subprocess
 import sys
@@ -16,8 +17,12 @@ import pytest
 import pipeline.core.staging
 from pipeline.core.io import atomic_path, load_json, load_npz, save_json, save_npz
 from pipeline.core.staging import (
+    STAGE_MADE,
     STAGE_RECORD,
+    checkpoint_dir,
+    make_stage_dir,
     process_tag,
+    remove_checkpoint,
     remove_stale,
     staging,
     staging_dir,
@@ -165,6 +170,7 @@ def test_what_a_killed_writer_left_is_removed_and_a_living_ones_kept(tmp_path):
         tmp_path / "run.checkpoint",  # not a temporary name
     ]
     left[0].mkdir()
+    (left[0] / STAGE_MADE).write_text("{}")  # as a stage makes it
     (left[0] / "q_table.npz").write_text("half")
     left[1].write_text("half")
     for path in kept:
@@ -181,3 +187,39 @@ def test_a_directory_moved_aside_by_an_interrupted_swap_is_put_back(tmp_path):
     remove_stale(tmp_path, "run.")
     assert (tmp_path / "run" / "metrics.json").read_text() == "complete"
     assert not aside.exists()
+
+
+def test_what_no_stage_made_beside_out_dir_is_refused_and_kept(tmp_path):
+    """A checkpoint directory, or a staging name of a dead process, without a stage's mark."""
+    out = tmp_path / "run"
+    host, dead = process_tag().split("-")[1], dead_pid()
+    for mine, files in [
+        (tmp_path / "run.checkpoint", {"n.txt": "keep"}),
+        (tmp_path / "run.checkpoint", {STAGE_RECORD: "{}"}),  # another run's out_dir
+        (tmp_path / f"run.tmp-{host}-{dead}", {"n.txt": "keep"}),
+    ]:
+        mine.mkdir()
+        for name, text in files.items():
+            (mine / name).write_text(text)
+        with pytest.raises(ValueError) as refused, staging(out):
+            pass
+        assert str(refused.value) == (
+            f"{mine} holds files that no stage wrote: remove it or choose another out_dir"
+        )
+        assert {p.name: p.read_text() for p in mine.iterdir()} == files and not out.exists()
+        assert sorted(p.name for p in tmp_path.iterdir()) == [mine.name]
+        shutil.rmtree(mine)
+
+
+def test_a_stage_made_directory_carries_its_mark_until_it_is_out_dir(tmp_path):
+    out = tmp_path / "run"
+    with staging(out) as tmp:
+        assert (tmp / STAGE_MADE).is_file()  # from the moment it exists
+        make_stage_dir(checkpoint_dir(out))  # as an agent makes its checkpoint directory
+        (checkpoint_dir(out) / "checkpoint.pt").write_text("state")
+        swap_in(tmp, out, {"stage": "train"})
+    assert sorted(p.name for p in out.iterdir()) == [STAGE_RECORD]  # the mark is not output
+    with staging(out):  # a killed run's checkpoint directory is the stage's own
+        pass
+    remove_checkpoint(out)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]

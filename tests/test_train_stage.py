@@ -97,6 +97,26 @@ def test_cli_refuses_an_out_dir_that_no_stage_wrote(tmp_path):
     assert "training obstacles" not in proc.stderr  # refused before any work
 
 
+def last_line(proc) -> str:
+    """The last line the process wrote to stderr (a refusal's ``error: ...``)."""
+    lines = proc.stderr.strip().splitlines()
+    return lines[-1] if lines else ""
+
+
+def test_cli_refuses_a_checkpoint_dir_that_no_stage_made_and_keeps_it(tmp_path):
+    out, mine = tmp_path / "results", tmp_path / "results.checkpoint"
+    mine.mkdir()
+    (mine / "n.txt").write_text("keep\n")
+    proc = cli(f"out_dir={out}", *TINY, cwd=tmp_path)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert last_line(proc) == (
+        f"error: {mine} holds files that no stage wrote: remove it or choose another out_dir"
+    )
+    assert files(mine) == {"n.txt": b"keep\n"}
+    assert [p.name for p in tmp_path.iterdir()] == [mine.name]  # no out_dir, nothing staged
+    assert "training obstacles" not in proc.stderr  # refused before any work
+
+
 def test_cli_unknown_arena_lists_the_known_ones(tmp_path):
     proc = cli("arena=maze", f"out_dir={tmp_path}/x", cwd=tmp_path)
     assert proc.returncode != 0

@@ -2,8 +2,7 @@
 
 Importing this module registers the config's resolvers: ``${urf.out_dir:<path>}`` (a
 stage's default ``out_dir``, :func:`default_out_dir`), ``${urf.staging:<out_dir>}``
-(Hydra's run directory, where the stage stages ``out_dir``:
-:func:`pipeline.core.staging.staging_dir`),
+(Hydra's run directory, where the stage stages ``out_dir``: :func:`run_dir`),
 and the study's own, which read ``conf/study.yaml`` for the sweeps of ``conf/study_jobs/``:
 ``${urf.study:<key>}`` (a list of it as a sweep, :func:`study_sweep`) and
 ``${urf.floor:<seed>}`` (the noise-floor seed of a Hypothesis 2 unit, :func:`unit_floor`).
@@ -21,7 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from pipeline.core.paths import RUNS
-from pipeline.core.staging import staging_dir
+from pipeline.core.staging import make_stage_dir, staging_dir
 
 #: The project's Hydra config tree (``conf/`` at the repository root).
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
@@ -43,6 +42,20 @@ def default_out_dir(path: str) -> str:
         if hc.mode == RunMode.MULTIRUN:
             return os.path.join(str(hc.sweep.dir), str(hc.sweep.subdir), path)
     return str(RUNS / path)
+
+
+def run_dir(out_dir: str) -> str:
+    """Hydra's run directory of a stage into ``out_dir``: its staging directory, made now.
+
+    Made here with its mark (:func:`pipeline.core.staging.make_stage_dir`), before Hydra
+    writes its ``.hydra/`` record and log into it, so that no kill leaves it holding files
+    and no mark. Hydra resolves this in its ``run_job``, where an exception is a traceback:
+    a refusal (``ValueError``) ends the process with one line instead (``SystemExit``).
+    """
+    try:
+        return str(make_stage_dir(staging_dir(str(out_dir))))
+    except ValueError as e:
+        raise SystemExit(f"error: {e}") from None
 
 
 def _study() -> dict[str, Any]:
@@ -93,9 +106,7 @@ def unit_floor(seed: int) -> int:
 
 def _register_resolvers() -> None:
     OmegaConf.register_new_resolver("urf.out_dir", default_out_dir, replace=True)
-    OmegaConf.register_new_resolver(
-        "urf.staging", lambda out: str(staging_dir(str(out))), replace=True
-    )
+    OmegaConf.register_new_resolver("urf.staging", run_dir, replace=True)
     OmegaConf.register_new_resolver("urf.study", study_sweep, replace=True)
     OmegaConf.register_new_resolver("urf.floor", unit_floor, replace=True)
 

@@ -6,6 +6,11 @@ the complete previous result or the complete new one. Every temporary name carri
 writer's host and pid (:func:`process_tag`), so a later writer removes what a killed one
 left behind (:func:`remove_stale`) without touching the temporary files of a process still
 running. An agent's resumable state lives beside ``out_dir`` too (:func:`checkpoint_dir`).
+
+A stage deletes or replaces only what a stage wrote: an ``out_dir`` with :data:`STAGE_RECORD`,
+and the directories it makes beside it (staging, checkpoint), which carry :data:`STAGE_MADE`
+from the moment they exist (:func:`make_stage_dir`). Anything else there is refused
+(:func:`check_stage_made`), never deleted.
 """
 
 import contextlib
@@ -26,6 +31,12 @@ from typing import Any
 _TAG = re.compile(r"\.(?P<kind>tmp|old)-(?P<host>\w+)-(?P<pid>\d+)(?=\.|$)")
 #: Written last into a staged directory: a stage's finished output, which a stage may replace.
 STAGE_RECORD = ".stage.json"
+#: Written into a directory a stage makes beside ``out_dir`` (its staging directory, its
+#: checkpoint directory) as soon as it is made: a stage made it, so a stage may delete it.
+#: Not part of ``out_dir``: :func:`swap_in` removes it from the staging directory.
+STAGE_MADE = ".stage-made"
+#: A killed atomic write (:func:`pipeline.core.io.atomic_path`): ``.<name>.<tag>.<random>``.
+_ATOMIC_TEMP = re.compile(r"^\..+\.tmp-\w+-\d+\.")
 
 
 def _host() -> str:
@@ -50,6 +61,49 @@ def process_ended(host: str, pid: int) -> bool:
     return False
 
 
+def made_by_stage(path: str | Path, *, output: bool = False) -> bool:
+    """Whether a stage made ``path``, so that a stage may delete it.
+
+    A directory that carries :data:`STAGE_MADE` (with ``output``, or :data:`STAGE_RECORD`:
+    a stage's finished output, as a previous ``out_dir`` moved aside by :func:`swap_in` is),
+    or is empty (nothing in it to lose: a stage's directory in the instant before it is
+    marked); or a file named as a killed atomic write.
+    """
+    path = Path(path)
+    if path.is_symlink() or not path.is_dir():
+        return path.is_file() and _ATOMIC_TEMP.match(path.name) is not None
+    marks = (path / STAGE_MADE, path / STAGE_RECORD) if output else (path / STAGE_MADE,)
+    return any(m.is_file() for m in marks) or not any(path.iterdir())
+
+
+def check_stage_made(path: str | Path, *, output: bool = False) -> None:
+    """Refuse a ``path`` that exists and that no stage made (:func:`made_by_stage`).
+
+    Raises:
+        ValueError: naming ``path`` and the fix.
+
+    """
+    if os.path.lexists(path) and not made_by_stage(path, output=output):
+        raise ValueError(
+            f"{path} holds files that no stage wrote: remove it or choose another out_dir"
+        )
+
+
+def make_stage_dir(path: str | Path) -> Path:
+    """Make the directory ``path`` (and its parents) as a stage's: it carries :data:`STAGE_MADE`.
+
+    An existing directory is taken only if a stage made it (:func:`check_stage_made`); it is
+    empty until marked, so no moment leaves a directory that holds something and no mark.
+    """
+    path = Path(path)
+    check_stage_made(path)
+    path.mkdir(parents=True, exist_ok=True)
+    mark = path / STAGE_MADE
+    if not mark.is_file():
+        mark.write_text(json.dumps({"host": _host(), "pid": os.getpid()}) + "\n")
+    return path
+
+
 def remove_stale(directory: str | Path, prefix: str = "") -> list[Path]:
     """Remove the temporary files and directories that ended processes left in ``directory``.
 
@@ -59,6 +113,10 @@ def remove_stale(directory: str | Path, prefix: str = "") -> list[Path]:
 
     Returns:
         The paths removed or restored.
+
+    Raises:
+        ValueError: if one of them is not a stage's (:func:`check_stage_made`); then
+            nothing is removed.
 
     """
     directory = Path(directory)
@@ -71,6 +129,10 @@ def remove_stale(directory: str | Path, prefix: str = "") -> list[Path]:
             continue
         if not process_ended(tag["host"], int(tag["pid"])):
             continue
+        found.append((entry, tag))
+    for entry, _ in found:  # all of them first: a refusal leaves everything in place
+        check_stage_made(entry, output=True)
+    for entry, tag in found:
         original = entry.with_name(entry.name[: tag.start()])
         if tag["kind"] == "old" and not original.exists():
             os.rename(entry, original)
@@ -78,18 +140,32 @@ def remove_stale(directory: str | Path, prefix: str = "") -> list[Path]:
             shutil.rmtree(entry, ignore_errors=True)
         else:
             entry.unlink(missing_ok=True)
-        found.append(entry)
-    return found
+    return [entry for entry, _ in found]
 
 
 def checkpoint_dir(out_dir: str | Path) -> Path:
     """Where an agent keeps the resumable state of a run into ``out_dir``: ``<out_dir>.checkpoint``.
 
     Beside ``out_dir``, not in it: it survives a killed run (``resume=true`` reads it) and is
-    removed once the run's ``out_dir`` is swapped in.
+    removed once the run's ``out_dir`` is swapped in (:func:`remove_checkpoint`). The agent
+    makes it with :func:`make_stage_dir`.
     """
-    out = Path(out_dir)
+    out = _own_name(out_dir)
     return out.with_name(f"{out.name}.checkpoint")
+
+
+def remove_checkpoint(out_dir: str | Path) -> None:
+    """Remove ``out_dir``'s :func:`checkpoint_dir` (``out_dir`` is complete) if a stage made it."""
+    path = checkpoint_dir(out_dir)
+    if path.is_dir() and made_by_stage(path):
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def _own_name(out: str | Path) -> Path:
+    """``out`` as a path; ValueError if it names no directory of its own (``.``, ``..``, ``/``)."""
+    if Path(out).name in ("", ".", ".."):
+        raise ValueError(f"out_dir {str(out)!r} must name a directory of its own")
+    return Path(out)
 
 
 def staging_dir(out: str | Path) -> Path:
@@ -99,9 +175,7 @@ def staging_dir(out: str | Path) -> Path:
         ValueError: if ``out`` names no directory of its own (``.``, ``..``, ``/``).
 
     """
-    out = Path(out)
-    if out.name in ("", ".", ".."):
-        raise ValueError(f"out_dir {str(out)!r} must name a directory of its own")
+    out = _own_name(out)
     return out.with_name(f"{out.name}.{process_tag()}")
 
 
@@ -129,15 +203,19 @@ def check_replaceable(out: str | Path) -> None:
 def staging(out: str | Path) -> Iterator[Path]:
     """A fresh directory to write ``out``'s new contents into; removed on exit if not swapped in.
 
-    First refuses an ``out`` that may not be replaced (:func:`check_replaceable`) and removes
-    what killed writers of ``out`` left beside it (:func:`remove_stale`). The directory may
-    exist already (Hydra's run directory: its ``.hydra/`` record and log are kept).
+    First refuses a :func:`checkpoint_dir` that no stage made and an ``out`` that may not be
+    replaced (:func:`check_replaceable`), and removes what killed writers of ``out`` left
+    beside it and in its checkpoint directory (:func:`remove_stale`; refused if a stage did
+    not write it). The directory may exist already (Hydra's run directory, made by
+    :func:`make_stage_dir`: its ``.hydra/`` record and log are kept).
     """
     out = Path(out)
     tmp = staging_dir(out)
+    check_stage_made(checkpoint_dir(out))
     remove_stale(out.parent, f"{out.name}.")
     check_replaceable(out)
-    tmp.mkdir(parents=True, exist_ok=True)
+    remove_stale(checkpoint_dir(out))
+    make_stage_dir(tmp)
     try:
         yield tmp
     finally:
@@ -148,7 +226,8 @@ def staging(out: str | Path) -> Iterator[Path]:
 def swap_in(tmp: str | Path, out: str | Path, record: dict[str, Any]) -> None:
     """Make the complete directory ``tmp`` the new ``out``; the previous ``out`` is deleted.
 
-    ``record`` is saved as :data:`STAGE_RECORD` in ``tmp`` first. Where the kernel can
+    ``record`` is saved as :data:`STAGE_RECORD` in ``tmp`` first, then its
+    :data:`STAGE_MADE` is removed (``out`` holds only what the stage wrote). Where the kernel can
     (Linux ``renameat2(RENAME_EXCHANGE)``) the two directories trade places atomically, so
     ``out`` is at every moment the complete old or the complete new result. Elsewhere the old
     one is renamed aside first; a kill between the two renames leaves it as
@@ -157,6 +236,7 @@ def swap_in(tmp: str | Path, out: str | Path, record: dict[str, Any]) -> None:
     tmp, out = Path(tmp), Path(out)
     # as save_json writes it; the staging directory is not visible yet, so no temp file
     (tmp / STAGE_RECORD).write_text(json.dumps(record, indent=2, sort_keys=True))
+    (tmp / STAGE_MADE).unlink(missing_ok=True)  # after the record: never without a mark
     if _exchange(tmp, out):
         shutil.rmtree(tmp, ignore_errors=True)  # now the previous out
         return

@@ -34,7 +34,7 @@ from pipeline.core.config import (  # also registers the resolvers
     malformed_yaml,
     study_jobs_problem,
 )
-from pipeline.core.staging import checkpoint_dir, remove_stale, staging, staging_dir, swap_in
+from pipeline.core.staging import remove_checkpoint, staging, staging_dir, swap_in
 from pipeline.runtime.schema import check_values, register
 from pipeline.runtime.sweep import in_multirun, write_job_failure
 
@@ -201,10 +201,11 @@ def tracked_stage(
 
     ``run`` gets ``cfg`` with ``out_dir`` pointing at the staging directory
     (:func:`pipeline.core.staging.staging`: an ``out_dir`` that is neither empty nor a stage's
-    output is refused before the MLflow run starts); when it returns, the directory is
-    swapped in (:func:`pipeline.core.staging.swap_in`), the
-    :func:`~pipeline.core.staging.checkpoint_dir` is removed, and the MLflow run logs the final
-    ``out_dir``. The tracking store is checked before ``run`` starts (by
+    output, or a directory beside it that no stage made, is refused before the MLflow run
+    starts); when it returns, the directory is swapped in
+    (:func:`pipeline.core.staging.swap_in`), the :func:`~pipeline.core.staging.checkpoint_dir`
+    is removed (:func:`~pipeline.core.staging.remove_checkpoint`), and the MLflow run logs the
+    final ``out_dir``. The tracking store is checked before ``run`` starts (by
     :func:`~pipeline.tracking.tracked_run`), so a dead server stops the stage before any
     work; the run is tagged ``stage`` (and MLflow's source tags), named by :func:`run_name`
     and described by its headline (:mod:`pipeline.report.headlines`); it names the runs
@@ -223,7 +224,6 @@ def tracked_stage(
 
     def tracked(cfg: DictConfig) -> Any:
         out = Path(cfg.out_dir)
-        remove_stale(checkpoint_dir(out))
         with (
             staging(out) as tmp,
             tracked_run(cfg.tracking, cfg, tags=tags, run_name=run_name(cfg, stage)) as tracker,
@@ -235,7 +235,7 @@ def tracked_stage(
                 tracker.preload(plugin.model_modules)
             result = run(writing_to(cfg, tmp))
             swap_in(tmp, out, {"stage": stage})
-            shutil.rmtree(checkpoint_dir(out), ignore_errors=True)
+            remove_checkpoint(out)
             log.info("%s: %s complete", stage, out)
             final = tracker.log_outputs(out, metrics_file)
             line = headline(stage, final)

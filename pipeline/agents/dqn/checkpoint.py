@@ -2,7 +2,8 @@
 
 The file lives in the run's checkpoint directory (``<out_dir>.checkpoint``, beside
 ``out_dir``: :func:`pipeline.core.staging.checkpoint_dir`), so a killed run leaves
-``out_dir`` as it was and ``resume=true`` still finds it.
+``out_dir`` as it was and ``resume=true`` still finds it. The directory is made as a stage's
+own (:func:`pipeline.core.staging.make_stage_dir`), so that the stage may remove it later.
 
 Saved: frame and gradient-step counters (:class:`~pipeline.agents.dqn.loop.LoopState`),
 network and target network (the ``DQNLoss`` state), Adam state, the epsilon module, the
@@ -22,6 +23,7 @@ from pipeline.agents.dqn.config import DQNConfig
 from pipeline.agents.dqn.model import Learner
 from pipeline.agents.learning import Curve, SnapshotSelector
 from pipeline.core.io import atomic_path, corrupt
+from pipeline.core.staging import make_stage_dir
 
 log = logging.getLogger(__name__)
 
@@ -55,6 +57,7 @@ def save_checkpoint(
             "scores": selector.scores,
         },
     }
+    make_stage_dir(path.parent)
     with atomic_path(path) as tmp:
         torch.save(ckpt, tmp)
     log.info("checkpoint at step %d -> %s", state.frames, path)
