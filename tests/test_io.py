@@ -223,3 +223,31 @@ def test_a_stage_made_directory_carries_its_mark_until_it_is_out_dir(tmp_path):
         pass
     remove_checkpoint(out)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+@pytest.mark.parametrize(
+    ("out", "inputs", "how"),
+    [
+        ("a/t", {"train_dir": "a/t"}, "is"),
+        ("a/t", {"train_dir": "a/./x/../t/"}, "is"),
+        ("a", {"extract_dir": "a/t"}, "contains"),
+        ("a/t/new", {"retrain_dirs.paper": "a/t"}, "lies inside"),
+        ("a/link/new", {"reference_train_dir": "a/t"}, "lies inside"),  # through a symlink
+    ],
+)
+def test_an_out_dir_on_one_of_the_stages_inputs_is_refused(tmp_path, monkeypatch, out, inputs, how):
+    monkeypatch.chdir(tmp_path)  # the paths as a command line gives them
+    stage_output(tmp_path / "a", {})
+    stage_output(tmp_path / "a" / "t", {"q_table.npz": "input"})
+    (tmp_path / "a" / "link").symlink_to(tmp_path / "a" / "t")
+    before = sorted(tmp_path.rglob("*"))
+    ((key, path),) = inputs.items()
+    with pytest.raises(ValueError) as refused, staging(out, inputs):
+        pass
+    assert str(refused.value) == (
+        f"out_dir {out} {how} {key} {path}, an input of the stage: choose an "
+        "out_dir apart from the stage's inputs"
+    )
+    assert sorted(tmp_path.rglob("*")) == before
+    with staging(tmp_path / "b", {"train_dir": tmp_path / "a" / "t"}):  # beside it: fine
+        pass

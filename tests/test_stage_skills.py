@@ -1,6 +1,7 @@
 """extract -> retrain -> verify end to end on a tiny budget, and refused inputs."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -229,6 +230,41 @@ def test_cli_threshold_off_the_discretisation_is_refused(trained, tmp_path):
     )
     assert proc.returncode != 0
     assert "error: skill near_obstacle: threshold 0.2 cannot be expressed" in proc.stderr
+
+
+def tree(directory):
+    """Every path under ``directory`` and its bytes (None: a directory)."""
+    return {
+        str(p.relative_to(directory)): p.read_bytes() if p.is_file() else None
+        for p in sorted(directory.rglob("*"))
+    }
+
+
+@pytest.mark.parametrize(
+    ("train_dir", "out_dir", "how"),
+    [
+        ("t", "t/../t", "is"),
+        ("link", "t", "is"),  # a symlink to it
+        ("t", "t/inner", "lies inside"),
+    ],
+)
+def test_cli_an_out_dir_on_an_input_is_refused_before_any_work(
+    trained, tmp_path, train_dir, out_dir, how
+):
+    shutil.copytree(trained, tmp_path / "t")
+    (tmp_path / "link").symlink_to(tmp_path / "t")
+    before = tree(tmp_path)
+    inputs = [f"train_dir={tmp_path / train_dir}", f"out_dir={tmp_path / out_dir}"]
+    proc = cli(
+        "extract", *stage_args(), "tracking=off", "rollout.episodes=24", *inputs, cwd=tmp_path
+    )
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == (
+        f"error: out_dir {tmp_path / out_dir} {how} train_dir {tmp_path / train_dir}, an input "
+        "of the stage: choose an out_dir apart from the stage's inputs"
+    )
+    assert tree(tmp_path) == before  # q_table.npz and all
+    assert "rollouts of pi_M" not in proc.stderr
 
 
 # --- the neural agent: R' is the frozen network -------------------------------------------

@@ -21,7 +21,7 @@ import os
 import re
 import shutil
 import socket
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -199,18 +199,47 @@ def check_replaceable(out: str | Path) -> None:
     )
 
 
+def check_apart(out: str | Path, inputs: Mapping[str, str | Path]) -> None:
+    """Refuse an ``out`` that is, contains or lies inside one of the stage's input directories.
+
+    ``inputs`` maps each input's config key to its path. Both sides are compared as real
+    paths (symlinks and ``..`` resolved): replacing ``out`` would destroy such an input.
+
+    Raises:
+        ValueError: naming ``out``, the input and the fix.
+
+    """
+    here = Path(os.path.realpath(out))
+    for key, path in inputs.items():
+        there = Path(os.path.realpath(path))
+        if here == there:
+            how = "is"
+        elif here.is_relative_to(there):
+            how = "lies inside"
+        elif there.is_relative_to(here):
+            how = "contains"
+        else:
+            continue
+        raise ValueError(
+            f"out_dir {out} {how} {key} {path}, an input of the stage: choose an out_dir "
+            "apart from the stage's inputs"
+        )
+
+
 @contextmanager
-def staging(out: str | Path) -> Iterator[Path]:
+def staging(out: str | Path, inputs: Mapping[str, str | Path] | None = None) -> Iterator[Path]:
     """A fresh directory to write ``out``'s new contents into; removed on exit if not swapped in.
 
-    First refuses a :func:`checkpoint_dir` that no stage made and an ``out`` that may not be
-    replaced (:func:`check_replaceable`), and removes what killed writers of ``out`` left
+    First refuses an ``out`` on one of the stage's ``inputs`` (config key -> directory:
+    :func:`check_apart`), a :func:`checkpoint_dir` that no stage made and an ``out`` that may
+    not be replaced (:func:`check_replaceable`), and removes what killed writers of ``out`` left
     beside it and in its checkpoint directory (:func:`remove_stale`; refused if a stage did
     not write it). The directory may exist already (Hydra's run directory, made by
     :func:`make_stage_dir`: its ``.hydra/`` record and log are kept).
     """
     out = Path(out)
     tmp = staging_dir(out)
+    check_apart(out, inputs or {})
     check_stage_made(checkpoint_dir(out))
     remove_stale(out.parent, f"{out.name}.")
     check_replaceable(out)

@@ -201,8 +201,9 @@ def tracked_stage(
 
     ``run`` gets ``cfg`` with ``out_dir`` pointing at the staging directory
     (:func:`pipeline.core.staging.staging`: an ``out_dir`` that is neither empty nor a stage's
-    output, or a directory beside it that no stage made, is refused before the MLflow run
-    starts); when it returns, the directory is swapped in
+    output, that is, holds or lies inside one of the stage's inputs (:func:`upstream_inputs`),
+    or a directory beside it that no stage made, is refused before the MLflow run starts);
+    when it returns, the directory is swapped in
     (:func:`pipeline.core.staging.swap_in`), the :func:`~pipeline.core.staging.checkpoint_dir`
     is removed (:func:`~pipeline.core.staging.remove_checkpoint`), and the MLflow run logs the
     final ``out_dir``. The tracking store is checked before ``run`` starts (by
@@ -224,8 +225,9 @@ def tracked_stage(
 
     def tracked(cfg: DictConfig) -> Any:
         out = Path(cfg.out_dir)
+        inputs = {key: path for key, _, path in upstream_inputs(cfg)}
         with (
-            staging(out) as tmp,
+            staging(out, inputs) as tmp,
             tracked_run(cfg.tracking, cfg, tags=tags, run_name=run_name(cfg, stage)) as tracker,
         ):
             tracker.tag_upstream(upstream_inputs(cfg))
