@@ -1,6 +1,8 @@
 """The train stage end to end on a tiny budget, through Hydra."""
 
 import json
+import os
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -115,6 +117,47 @@ def test_cli_refuses_a_checkpoint_dir_that_no_stage_made_and_keeps_it(tmp_path):
     assert files(mine) == {"n.txt": b"keep\n"}
     assert [p.name for p in tmp_path.iterdir()] == [mine.name]  # no out_dir, nothing staged
     assert "training obstacles" not in proc.stderr  # refused before any work
+
+
+@pytest.mark.parametrize("out_dir", ["", "/", ".", ".."])
+def test_cli_an_out_dir_that_names_no_directory_is_one_line(tmp_path, out_dir):
+    (tmp_path / "keep.txt").write_text("keep")
+    proc = cli(f"out_dir={out_dir}", *TINY, cwd=tmp_path)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert last_line(proc) == (
+        f"error: out_dir {out_dir!r} must name a directory of its own: "
+        "give out_dir a path such as runs/mine"
+    )
+    assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
+
+
+@pytest.fixture
+def read_only(tmp_path):
+    """A directory nobody may create files in: mode 0555, or for root (whom modes do not
+    bind) immutable (``chattr +i``, skipped where the file system or capabilities refuse)."""
+    path = tmp_path / "locked"
+    path.mkdir()
+    if os.geteuid() != 0:
+        path.chmod(0o555)
+        yield path
+        path.chmod(0o755)
+        return
+    if subprocess.run(["chattr", "+i", str(path)], capture_output=True).returncode:
+        pytest.skip("root, and chattr +i is refused here: no read-only directory to test")
+    try:
+        yield path
+    finally:
+        subprocess.run(["chattr", "-i", str(path)], check=True)
+
+
+def test_cli_an_out_dir_whose_parent_is_read_only_is_one_line_before_any_work(tmp_path, read_only):
+    proc = cli(f"out_dir={read_only}/run", *TINY, cwd=tmp_path)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert last_line(proc) == (
+        f"error: out_dir {read_only}/run: {read_only} is not writable: choose another out_dir "
+        "or make it writable"
+    )
+    assert list(read_only.iterdir()) == []
 
 
 def test_cli_unknown_arena_lists_the_known_ones(tmp_path):

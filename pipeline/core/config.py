@@ -20,7 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from pipeline.core.paths import RUNS
-from pipeline.core.staging import make_stage_dir, staging_dir
+from pipeline.core.staging import check_writable, make_stage_dir, staging_dir
 
 #: The project's Hydra config tree (``conf/`` at the repository root).
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
@@ -49,11 +49,15 @@ def run_dir(out_dir: str) -> str:
 
     Made here with its mark (:func:`pipeline.core.staging.make_stage_dir`), before Hydra
     writes its ``.hydra/`` record and log into it, so that no kill leaves it holding files
-    and no mark. Hydra resolves this in its ``run_job``, where an exception is a traceback:
-    a refusal (``ValueError``) ends the process with one line instead (``SystemExit``).
+    and no mark. An ``out_dir`` that names no directory of its own, or beside which this
+    process cannot write (:func:`~pipeline.core.staging.check_writable`), is refused first.
+    Hydra resolves this in its ``run_job``, where an exception is a traceback: a refusal
+    (``ValueError``) ends the process with one line instead (``SystemExit``).
     """
     try:
-        return str(make_stage_dir(staging_dir(str(out_dir))))
+        tmp = staging_dir(str(out_dir))
+        check_writable(str(out_dir))
+        return str(make_stage_dir(tmp))
     except ValueError as e:
         raise SystemExit(f"error: {e}") from None
 

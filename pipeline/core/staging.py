@@ -97,10 +97,13 @@ def make_stage_dir(path: str | Path) -> Path:
     """
     path = Path(path)
     check_stage_made(path)
-    path.mkdir(parents=True, exist_ok=True)
     mark = path / STAGE_MADE
-    if not mark.is_file():
-        mark.write_text(json.dumps({"host": _host(), "pid": os.getpid()}) + "\n")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        if not mark.is_file():
+            mark.write_text(json.dumps({"host": _host(), "pid": os.getpid()}) + "\n")
+    except OSError as e:
+        raise ValueError(f"cannot make {path}: {e.strerror}: choose another out_dir") from None
     return path
 
 
@@ -164,7 +167,10 @@ def remove_checkpoint(out_dir: str | Path) -> None:
 def _own_name(out: str | Path) -> Path:
     """``out`` as a path; ValueError if it names no directory of its own (``.``, ``..``, ``/``)."""
     if Path(out).name in ("", ".", ".."):
-        raise ValueError(f"out_dir {str(out)!r} must name a directory of its own")
+        raise ValueError(
+            f"out_dir {str(out)!r} must name a directory of its own: give out_dir a path such "
+            "as runs/mine"
+        )
     return Path(out)
 
 
@@ -177,6 +183,27 @@ def staging_dir(out: str | Path) -> Path:
     """
     out = _own_name(out)
     return out.with_name(f"{out.name}.{process_tag()}")
+
+
+def check_writable(out: str | Path) -> None:
+    """Refuse an ``out`` beside which this process cannot write (staging, swapping it in).
+
+    The directory checked is ``out``'s parent, or its nearest ancestor that exists (the
+    others are made).
+
+    Raises:
+        ValueError: naming that directory and the fix.
+
+    """
+    parent = Path(os.path.abspath(out)).parent
+    while not os.path.lexists(parent) and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ValueError(f"out_dir {out}: {parent} is not a directory: choose another out_dir")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(
+            f"out_dir {out}: {parent} is not writable: choose another out_dir or make it writable"
+        )
 
 
 def check_replaceable(out: str | Path) -> None:
@@ -230,7 +257,8 @@ def check_apart(out: str | Path, inputs: Mapping[str, str | Path]) -> None:
 def staging(out: str | Path, inputs: Mapping[str, str | Path] | None = None) -> Iterator[Path]:
     """A fresh directory to write ``out``'s new contents into; removed on exit if not swapped in.
 
-    First refuses an ``out`` on one of the stage's ``inputs`` (config key -> directory:
+    First refuses an ``out`` beside which it cannot write (:func:`check_writable`), one on
+    one of the stage's ``inputs`` (config key -> directory:
     :func:`check_apart`), a :func:`checkpoint_dir` that no stage made and an ``out`` that may
     not be replaced (:func:`check_replaceable`), and removes what killed writers of ``out`` left
     beside it and in its checkpoint directory (:func:`remove_stale`; refused if a stage did
@@ -239,6 +267,7 @@ def staging(out: str | Path, inputs: Mapping[str, str | Path] | None = None) -> 
     """
     out = Path(out)
     tmp = staging_dir(out)
+    check_writable(out)
     check_apart(out, inputs or {})
     check_stage_made(checkpoint_dir(out))
     remove_stale(out.parent, f"{out.name}.")
