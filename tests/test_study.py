@@ -195,3 +195,31 @@ def test_a_study_sweep_that_conf_study_yaml_cannot_fill_is_one_line_before_hydra
     assert config.study_jobs_problem(["+study_jobs=verify"]) == (
         "conf/study.yaml: every entry of `units` needs a `seed`"
     )
+
+
+@pytest.mark.parametrize(
+    ("study", "stage", "problem"),
+    [
+        ({"seeds": [0, 0]}, "train", "`seeds` lists 0 twice"),
+        ({"seeds": [0, 1, 0]}, "extract", "`seeds` lists 0 twice"),
+        ({"agents": ["dqn", "dqn"]}, "train", "`agents` lists dqn twice"),
+        ({"units": [{"seed": 0, "floor": 1}] * 2}, "verify", "`units` lists seed 0 twice"),
+    ],
+)
+def test_a_study_list_that_would_sweep_two_jobs_into_one_out_dir_is_one_line(
+    monkeypatch, study, stage, problem
+):
+    from pipeline.core import config
+    from pipeline.runtime import lifecycle
+
+    monkeypatch.setattr(config, "_study", lambda: {**STUDY, **study})
+    message = (
+        f"conf/study.yaml: {problem}, which would run two jobs into one out_dir: list each once"
+    )
+    assert config.study_jobs_problem([f"+study_jobs={stage}"]) == message
+    argv = ["train", "--multirun", "hydra/launcher=ray", f"+study_jobs={stage}"]
+    monkeypatch.setattr("sys.argv", argv)
+    started = []
+    with pytest.raises(SystemExit) as ended:
+        lifecycle.cli(lambda: started.append(1))
+    assert str(ended.value) == f"error: {message}" and started == []  # before Hydra

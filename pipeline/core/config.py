@@ -70,7 +70,8 @@ def study_sweep(key: str) -> str:
     """The values of ``conf/study.yaml``'s list ``key`` as a Hydra sweep: ``"0,1,2"``.
 
     ``units.seed`` gives the seeds of the Hypothesis 2 units. Raises ``ValueError`` (one
-    line, naming the key) when the list is missing or empty.
+    line, naming the key) when the list is missing or empty, or names a value twice (its two
+    jobs would write one ``out_dir``).
     """
     head, _, field = key.partition(".")
     values = _study().get(head)
@@ -78,7 +79,14 @@ def study_sweep(key: str) -> str:
         raise ValueError(f"conf/study.yaml: `{head}` must be a non-empty list")
     if field and not all(isinstance(v, dict) and field in v for v in values):
         raise ValueError(f"conf/study.yaml: every entry of `{head}` needs a `{field}`")
-    return ",".join(str(v[field] if field else v) for v in values)
+    swept = [str(v[field] if field else v) for v in values]
+    twice = next((v for i, v in enumerate(swept) if v in swept[:i]), None)
+    if twice is not None:
+        raise ValueError(
+            f"conf/study.yaml: `{head}` lists {f'{field} ' if field else ''}{twice} twice, which "
+            "would run two jobs into one out_dir: list each once"
+        )
+    return ",".join(swept)
 
 
 def study_jobs_problem(argv: Sequence[str]) -> str | None:
