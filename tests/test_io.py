@@ -251,3 +251,28 @@ def test_an_out_dir_on_one_of_the_stages_inputs_is_refused(tmp_path, monkeypatch
     assert sorted(tmp_path.rglob("*")) == before
     with staging(tmp_path / "b", {"train_dir": tmp_path / "a" / "t"}):  # beside it: fine
         pass
+
+
+def test_out_dir_is_locked_while_a_stage_writes_it(tmp_path):
+    out, lock = tmp_path / "run", tmp_path / "run.stage-lock"
+    host = process_tag().split("-")[1]
+    with staging(out):
+        assert json.loads(lock.read_text()) == {"host": host, "pid": os.getpid()}
+        with pytest.raises(ValueError) as refused, staging(out):
+            pass
+        assert str(refused.value) == (
+            f"out_dir {out} is being written by process {os.getpid()} on {host} ({lock}): "
+            f"wait for it to end, or remove {lock} if it has"
+        )
+        assert lock.is_file()  # still the first writer's
+    assert not lock.exists()
+    lock.write_text(json.dumps({"host": host, "pid": dead_pid()}))  # a killed writer's
+    with staging(out):
+        assert json.loads(lock.read_text())["pid"] == os.getpid()
+    lock.write_text(json.dumps({"host": "otherhost", "pid": dead_pid()}))  # cannot tell
+    with (
+        pytest.raises(ValueError, match="is being written by process .* on otherhost"),
+        staging(out),
+    ):
+        pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == [lock.name]

@@ -3,6 +3,8 @@
 import json
 import os
 import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,7 @@ import pytest
 from support import TINY_DQN, check_train_outputs, compose_config, run_module
 
 from pipeline.core.io import load_npz
-from pipeline.core.staging import STAGE_RECORD
+from pipeline.core.staging import STAGE_RECORD, process_tag
 from pipeline.stages.train import run
 
 REPO = Path(__file__).resolve().parents[1]
@@ -158,6 +160,44 @@ def test_cli_an_out_dir_whose_parent_is_read_only_is_one_line_before_any_work(tm
         "or make it writable"
     )
     assert list(read_only.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_cli_a_second_run_into_an_out_dir_being_written_is_refused(tmp_path):
+    out, lock = tmp_path / "run", tmp_path / "run.stage-lock"
+    longer = [a for a in TINY if not a.startswith(("agent.total_steps", "arena.copies"))]
+    first = subprocess.Popen(
+        [sys.executable, "-m", "pipeline.stages.train", f"out_dir={out}", "seed=1", *longer]
+        + ["agent.total_steps=120000", "arena.copies=64"],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not lock.is_file():  # the first run has started writing
+            assert first.poll() is None and time.monotonic() < deadline, first.stderr.read()
+            time.sleep(0.1)
+        second = cli(f"out_dir={out}", "seed=2", *TINY, cwd=tmp_path)
+        assert first.poll() is None, "the first run ended before the second: raise its budget"
+        _, err = first.communicate(timeout=300)
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.wait()
+    host = process_tag().split("-")[1]
+    assert second.returncode == 1 and "Traceback" not in second.stderr, second.stderr
+    assert last_line(second) == (
+        f"error: out_dir {out} is being written by process {first.pid} on {host} ({lock}): "
+        f"wait for it to end, or remove {lock} if it has"
+    )
+    assert "training obstacles" not in second.stderr  # refused before any work
+    assert first.returncode == 0, err
+    assert json.loads((out / "metrics.json").read_text())["train/steps"] == 120000
+    assert "seed=1" in (out / ".hydra" / "overrides.yaml").read_text()  # the first's result
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]  # the lock released
 
 
 def test_cli_unknown_arena_lists_the_known_ones(tmp_path):

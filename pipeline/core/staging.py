@@ -6,6 +6,7 @@ the complete previous result or the complete new one. Every temporary name carri
 writer's host and pid (:func:`process_tag`), so a later writer removes what a killed one
 left behind (:func:`remove_stale`) without touching the temporary files of a process still
 running. An agent's resumable state lives beside ``out_dir`` too (:func:`checkpoint_dir`).
+While a stage writes ``out_dir``, a lock file beside it keeps a second one out (:func:`locked`).
 
 A stage deletes or replaces only what a stage wrote: an ``out_dir`` with :data:`STAGE_RECORD`,
 and the directories it makes beside it (staging, checkpoint), which carry :data:`STAGE_MADE`
@@ -16,6 +17,7 @@ from the moment they exist (:func:`make_stage_dir`). Anything else there is refu
 import contextlib
 import ctypes
 import errno
+import fcntl
 import json
 import os
 import re
@@ -35,6 +37,8 @@ STAGE_RECORD = ".stage.json"
 #: checkpoint directory) as soon as it is made: a stage made it, so a stage may delete it.
 #: Not part of ``out_dir``: :func:`swap_in` removes it from the staging directory.
 STAGE_MADE = ".stage-made"
+#: Beside ``out_dir`` while a stage writes it (:func:`locked`): ``<out_dir>.stage-lock``.
+LOCK_SUFFIX = ".stage-lock"
 #: A killed atomic write (:func:`pipeline.core.io.atomic_path`): ``.<name>.<tag>.<random>``.
 _ATOMIC_TEMP = re.compile(r"^\..+\.tmp-\w+-\d+\.")
 
@@ -253,32 +257,115 @@ def check_apart(out: str | Path, inputs: Mapping[str, str | Path]) -> None:
         )
 
 
+def lock_path(out: str | Path) -> Path:
+    """The lock file of ``out``: ``<out>.stage-lock``, beside it."""
+    out = _own_name(out)
+    return out.with_name(f"{out.name}{LOCK_SUFFIX}")
+
+
+def _holder(lock: Path) -> tuple[str, int] | None:
+    """The host and pid written in ``lock``; None if it is gone or unreadable."""
+    try:
+        held = json.loads(lock.read_text())
+        return str(held["host"]), int(held["pid"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+@contextmanager
+def _parent_locked(directory: Path) -> Iterator[None]:
+    """While the block runs, no other process of this host takes a lock in ``directory``."""
+    fd = os.open(directory, os.O_RDONLY)
+    try:
+        with contextlib.suppress(OSError):  # a file system without flock: O_EXCL alone
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _take(out: Path, lock: Path) -> None:
+    """Create ``lock`` holding this process's host and pid; refuse while another holds it."""
+    mine = {"host": _host(), "pid": os.getpid()}
+    with _parent_locked(lock.parent):
+        for _ in range(2):
+            try:
+                fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+            except FileExistsError:
+                holder = _holder(lock)
+                if holder is not None and process_ended(*holder):
+                    lock.unlink(missing_ok=True)  # a killed writer's: cleared
+                    continue
+                if holder is None:
+                    raise ValueError(
+                        f"out_dir {out} is locked by {lock}, which names no process: remove it "
+                        "if no stage is writing out_dir"
+                    ) from None
+                raise ValueError(
+                    f"out_dir {out} is being written by process {holder[1]} on {holder[0]} "
+                    f"({lock}): wait for it to end, or remove {lock} if it has"
+                ) from None
+            with os.fdopen(fd, "w") as f:
+                f.write(json.dumps(mine) + "\n")
+            return
+
+
+@contextmanager
+def locked(out: str | Path) -> Iterator[Path]:
+    """Hold ``out``'s :func:`lock_path` while the block runs: one writer of ``out`` at a time.
+
+    The lock file is created exclusively (``O_CREAT | O_EXCL``) and holds this process's host
+    and pid; it is removed when the block ends. A lock of a process of this host that has
+    ended (:func:`process_ended`: it was killed) is cleared; any other is refused.
+
+    Raises:
+        ValueError: naming the process that holds ``out`` and the fix.
+
+    """
+    out = Path(out)
+    lock = lock_path(out)
+    _take(out, lock)
+    try:
+        yield lock
+    finally:
+        if _holder(lock) == (_host(), os.getpid()):
+            lock.unlink(missing_ok=True)
+
+
 @contextmanager
 def staging(out: str | Path, inputs: Mapping[str, str | Path] | None = None) -> Iterator[Path]:
     """A fresh directory to write ``out``'s new contents into; removed on exit if not swapped in.
 
     First refuses an ``out`` beside which it cannot write (:func:`check_writable`), one on
-    one of the stage's ``inputs`` (config key -> directory:
-    :func:`check_apart`), a :func:`checkpoint_dir` that no stage made and an ``out`` that may
-    not be replaced (:func:`check_replaceable`), and removes what killed writers of ``out`` left
-    beside it and in its checkpoint directory (:func:`remove_stale`; refused if a stage did
-    not write it). The directory may exist already (Hydra's run directory, made by
+    one of the stage's ``inputs`` (config key -> directory: :func:`check_apart`) and one that
+    another stage is writing (:func:`locked`: held until the block ends); then a
+    :func:`checkpoint_dir` that no stage made and an ``out`` that may not be replaced
+    (:func:`check_replaceable`), and removes what killed writers of ``out`` left beside it
+    and in its checkpoint directory (:func:`remove_stale`; refused if a stage did not write
+    it). The directory may exist already (Hydra's run directory, made by
     :func:`make_stage_dir`: its ``.hydra/`` record and log are kept).
     """
     out = Path(out)
     tmp = staging_dir(out)
     check_writable(out)
     check_apart(out, inputs or {})
-    check_stage_made(checkpoint_dir(out))
-    remove_stale(out.parent, f"{out.name}.")
-    check_replaceable(out)
-    remove_stale(checkpoint_dir(out))
-    make_stage_dir(tmp)
     try:
-        yield tmp
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ValueError(
+            f"cannot make {out.parent}: {e.strerror}: choose another out_dir"
+        ) from None
+    with locked(out):
+        check_stage_made(checkpoint_dir(out))
+        remove_stale(out.parent, f"{out.name}.")
+        check_replaceable(out)
+        remove_stale(checkpoint_dir(out))
+        make_stage_dir(tmp)
+        try:
+            yield tmp
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
 
 
 def swap_in(tmp: str | Path, out: str | Path, record: dict[str, Any]) -> None:
