@@ -201,9 +201,10 @@ def tracked_stage(
 
     ``run`` gets ``cfg`` with ``out_dir`` pointing at the staging directory
     (:func:`pipeline.core.staging.staging`: an ``out_dir`` that is neither empty nor a stage's
-    output, that is, holds or lies inside one of the stage's inputs (:func:`upstream_inputs`),
-    or a directory beside it that no stage made, is refused before the MLflow run starts);
-    when it returns, the directory is swapped in
+    output, one that is, contains or lies inside one of the stage's inputs
+    (:func:`upstream_inputs`), one that another stage is writing, or a directory beside it
+    that no stage made, is refused before the MLflow run starts); when it returns, the
+    directory is swapped in
     (:func:`pipeline.core.staging.swap_in`), the :func:`~pipeline.core.staging.checkpoint_dir`
     is removed (:func:`~pipeline.core.staging.remove_checkpoint`), and the MLflow run logs the
     final ``out_dir``. The tracking store is checked before ``run`` starts (by
