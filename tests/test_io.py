@@ -21,13 +21,13 @@ from pipeline.core.staging import (
     STAGE_RECORD,
     checkpoint_dir,
     make_stage_dir,
-    process_tag,
     remove_checkpoint,
     remove_stale,
     staging,
     staging_dir,
     swap_in,
 )
+from pipeline.core.writers import process_tag
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])

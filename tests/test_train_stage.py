@@ -12,7 +12,8 @@ import pytest
 from support import TINY_DQN, check_train_outputs, compose_config, run_module
 
 from pipeline.core.io import load_npz
-from pipeline.core.staging import STAGE_RECORD, process_tag
+from pipeline.core.staging import STAGE_RECORD
+from pipeline.core.writers import process_tag
 from pipeline.stages.train import run
 
 REPO = Path(__file__).resolve().parents[1]

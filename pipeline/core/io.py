@@ -4,7 +4,7 @@ A killed stage never leaves a half-written file behind; a missing, corrupt or tr
 artefact is one line naming it and the stage that writes it.
 
 Files are written to a temporary file beside them and renamed (:func:`atomic_path`; its
-name carries the writer's host and pid, :func:`~pipeline.core.staging.process_tag`); a
+name carries the writer's host and pid, :func:`~pipeline.core.writers.process_tag`); a
 stage's whole output directory is staged and swapped in at once (:mod:`pipeline.core.staging`).
 """
 
@@ -21,7 +21,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from pipeline.core.staging import process_tag
+from pipeline.core.writers import process_tag
 
 
 def umask_mode() -> int:

@@ -3,10 +3,11 @@
 A stage writes its whole ``out_dir`` into a staging directory beside it (:func:`staging`)
 that is swapped in at once when it has finished (:func:`swap_in`), so ``out_dir`` is always
 the complete previous result or the complete new one. Every temporary name carries the
-writer's host and pid (:func:`process_tag`), so a later writer removes what a killed one
-left behind (:func:`remove_stale`) without touching the temporary files of a process still
-running. An agent's resumable state lives beside ``out_dir`` too (:func:`checkpoint_dir`).
-While a stage writes ``out_dir``, a lock file beside it keeps a second one out (:func:`locked`).
+writer's host and pid (:func:`~pipeline.core.writers.process_tag`), so a later writer
+removes what a killed one left behind (:func:`remove_stale`) without touching the temporary
+files of a process still running. An agent's resumable state lives beside ``out_dir`` too
+(:func:`checkpoint_dir`). While a stage writes ``out_dir``, a lock file beside it keeps a
+second one out (:func:`~pipeline.core.writers.locked`).
 
 A stage deletes or replaces only what a stage wrote: an ``out_dir`` with :data:`STAGE_RECORD`,
 and the directories it makes beside it (staging, checkpoint), which carry :data:`STAGE_MADE`
@@ -17,16 +18,16 @@ from the moment they exist (:func:`make_stage_dir`). Anything else there is refu
 import contextlib
 import ctypes
 import errno
-import fcntl
 import json
 import os
 import re
 import shutil
-import socket
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
+
+from pipeline.core.writers import _host, locked, process_ended, process_tag
 
 #: A temporary name's tag: ``<kind>-<host>-<pid>`` (``tmp``: being written; ``old``: the
 #: previous directory, moved aside while a new one is swapped in).
@@ -37,32 +38,8 @@ STAGE_RECORD = ".stage.json"
 #: checkpoint directory) as soon as it is made: a stage made it, so a stage may delete it.
 #: Not part of ``out_dir``: :func:`swap_in` removes it from the staging directory.
 STAGE_MADE = ".stage-made"
-#: Beside ``out_dir`` while a stage writes it (:func:`locked`): ``<out_dir>.stage-lock``.
-LOCK_SUFFIX = ".stage-lock"
 #: A killed atomic write (:func:`pipeline.core.io.atomic_path`): ``.<name>.<tag>.<random>``.
 _ATOMIC_TEMP = re.compile(r"^\..+\.tmp-\w+-\d+\.")
-
-
-def _host() -> str:
-    return re.sub(r"\W", "_", socket.gethostname()) or "host"
-
-
-def process_tag(kind: str = "tmp") -> str:
-    """``<kind>-<host>-<pid>``: this process's mark on a temporary file or directory."""
-    return f"{kind}-{_host()}-{os.getpid()}"
-
-
-def process_ended(host: str, pid: int) -> bool:
-    """Whether process ``pid`` of ``host`` is known to have ended (only this host can tell)."""
-    if re.sub(r"\W", "_", host) != _host():
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
-    except PermissionError:  # alive, another user's
-        return False
-    return False
 
 
 def made_by_stage(path: str | Path, *, output: bool = False) -> bool:
@@ -255,81 +232,6 @@ def check_apart(out: str | Path, inputs: Mapping[str, str | Path]) -> None:
             f"out_dir {out} {how} {key} {path}, an input of the stage: choose an out_dir "
             "apart from the stage's inputs"
         )
-
-
-def lock_path(out: str | Path) -> Path:
-    """The lock file of ``out``: ``<out>.stage-lock``, beside it."""
-    out = _own_name(out)
-    return out.with_name(f"{out.name}{LOCK_SUFFIX}")
-
-
-def _holder(lock: Path) -> tuple[str, int] | None:
-    """The host and pid written in ``lock``; None if it is gone or unreadable."""
-    try:
-        held = json.loads(lock.read_text())
-        return str(held["host"]), int(held["pid"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
-
-
-@contextmanager
-def _parent_locked(directory: Path) -> Iterator[None]:
-    """While the block runs, no other process of this host takes a lock in ``directory``."""
-    fd = os.open(directory, os.O_RDONLY)
-    try:
-        with contextlib.suppress(OSError):  # a file system without flock: O_EXCL alone
-            fcntl.flock(fd, fcntl.LOCK_EX)
-        yield
-    finally:
-        os.close(fd)
-
-
-def _take(out: Path, lock: Path) -> None:
-    """Create ``lock`` holding this process's host and pid; refuse while another holds it."""
-    mine = {"host": _host(), "pid": os.getpid()}
-    with _parent_locked(lock.parent):
-        for _ in range(2):
-            try:
-                fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-            except FileExistsError:
-                holder = _holder(lock)
-                if holder is not None and process_ended(*holder):
-                    lock.unlink(missing_ok=True)  # a killed writer's: cleared
-                    continue
-                if holder is None:
-                    raise ValueError(
-                        f"out_dir {out} is locked by {lock}, which names no process: remove it "
-                        "if no stage is writing out_dir"
-                    ) from None
-                raise ValueError(
-                    f"out_dir {out} is being written by process {holder[1]} on {holder[0]} "
-                    f"({lock}): wait for it to end, or remove {lock} if it has"
-                ) from None
-            with os.fdopen(fd, "w") as f:
-                f.write(json.dumps(mine) + "\n")
-            return
-
-
-@contextmanager
-def locked(out: str | Path) -> Iterator[Path]:
-    """Hold ``out``'s :func:`lock_path` while the block runs: one writer of ``out`` at a time.
-
-    The lock file is created exclusively (``O_CREAT | O_EXCL``) and holds this process's host
-    and pid; it is removed when the block ends. A lock of a process of this host that has
-    ended (:func:`process_ended`: it was killed) is cleared; any other is refused.
-
-    Raises:
-        ValueError: naming the process that holds ``out`` and the fix.
-
-    """
-    out = Path(out)
-    lock = lock_path(out)
-    _take(out, lock)
-    try:
-        yield lock
-    finally:
-        if _holder(lock) == (_host(), os.getpid()):
-            lock.unlink(missing_ok=True)
 
 
 @contextmanager

@@ -12,7 +12,7 @@ import logging
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from pipeline.core.staging import process_ended
+from pipeline.core.writers import process_ended
 from pipeline.tracking.lookup import stage_runs
 from pipeline.tracking.params import MAX_TAG_VAL_LENGTH, _cut, flatten_config
 from pipeline.tracking.store import _init_lock
