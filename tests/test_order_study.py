@@ -5,7 +5,7 @@ import json
 import pytest
 
 from pipeline.core.paths import train_dir
-from pipeline.transfer import main, missing, parser, plan
+from pipeline.transfer.cli import main, missing, parser, plan
 
 ARENAS = "open,sample-corridor-2"  # the two quickest arenas to train in
 
