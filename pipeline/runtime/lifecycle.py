@@ -226,12 +226,12 @@ def tracked_stage(
 
     def tracked(cfg: DictConfig) -> Any:
         out = Path(cfg.out_dir)
-        inputs = {key: path for key, _, path in upstream_inputs(cfg)}
+        upstream = upstream_inputs(cfg)
         with (
-            staging(out, inputs) as tmp,
+            staging(out, {key: path for key, _, path in upstream}) as tmp,
             tracked_run(cfg.tracking, cfg, tags=tags, run_name=run_name(cfg, stage)) as tracker,
         ):
-            tracker.tag_upstream(upstream_inputs(cfg))
+            tracker.tag_upstream(upstream)
             agent = OmegaConf.select(cfg, "agent.name")  # stages of one agent
             plugin = None if agent is None else registry.get(str(agent))
             if plugin is not None:
