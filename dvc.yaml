@@ -47,6 +47,7 @@ stages:
       - pipeline/skills/env.py
       - pipeline/skills/experience.py
       - pipeline/skills/h2/__init__.py
+      - pipeline/skills/h2/calibration.py
       - pipeline/skills/h2/checks.py
       - pipeline/skills/h2/measures.py
       - pipeline/skills/h2/oracle.py
@@ -272,7 +273,16 @@ stages:
     params:
       - conf/study.yaml:
           - units
-      - conf/verify.yaml:
+      - conf/verify.yaml:       # what a unit measures (the verdict's blocks: the report stage)
+          - seed
+          - train_dir
+          - extract_dir
+          - retrain_dirs
+          - reference_train_dir
+          - reference_seed
+          - out_dir
+          - eval
+          - h2
       - conf/skill/${item.skill}.yaml:
       - conf/arena/${item.arena}.yaml:
       - conf/agent/${item.agent}.yaml:
@@ -320,6 +330,7 @@ stages:
       - pipeline/skills/env.py
       - pipeline/skills/experience.py
       - pipeline/skills/h2/__init__.py
+      - pipeline/skills/h2/calibration.py
       - pipeline/skills/h2/checks.py
       - pipeline/skills/h2/measures.py
       - pipeline/skills/h2/oracle.py
@@ -379,6 +390,7 @@ stages:
       - pipeline/skills/experience.py
       - pipeline/skills/figures.py
       - pipeline/skills/h2/__init__.py
+      - pipeline/skills/h2/calibration.py
       - pipeline/skills/h2/checks.py
       - pipeline/skills/h2/measures.py
       - pipeline/skills/h2/oracle.py
@@ -398,7 +410,7 @@ stages:
       - artifacts/transfer
     params:
       - conf/report.yaml:
-      - conf/verify.yaml:       # its verdict block: the thresholds
+      - conf/verify.yaml:       # its verdict block: the thresholds and margins
       - conf/extract.yaml:      # its figure block: Fig. 3 draws figure.max_dots exits a panel
       - conf/study.yaml:
       - conf/rf/universal.yaml:

@@ -44,11 +44,27 @@ verdict:
   a1_margin: -0.03           # (b) IQM of a1 - a1(floor): 95 % lower bound >= this
   a1_min: 0.90               # (b) and a1 >= this in every arena
   t5_margin: 0.01            # (c) t5 <= t5(floor) + this in every arena
-  success_margin: 0.03       # (d) 90 % CI of the pooled paired success difference within +-this
-  return_margin: 1.0         # (d) ... and of the discounted return within +-this
-  unit_loss: 0.10            # (d) no unit loses more success than this
+  margins:                   # (d) per agent, calibrated on the floor of calibration seeds
+    qlearning:
+      success_margin: 0.03   # 90 % CI of the pooled paired success difference within +-this
+      return_margin: 1.0     # ... and of the discounted return within +-this
+      unit_loss: 0.10        # no unit loses more success than this
+    dqn:
+      success_margin: 0.03
+      return_margin: 1.0
+      unit_loss: 0.10
   replicates: 2000           # bootstrap replicates
   seed: 0                    # bootstrap RNG
+
+# How verdict.margins are derived (pipeline/skills/h2/calibration.py; run by
+# python -m pipeline.stages.factors factors=[calibrate]): the floor's units on these training
+# seeds (every ordered pair), studies of the study's size resampled from them
+calibration:
+  seeds: [5, 6, 7]           # not the study's seeds, nor the factors' extra ones (3, 4)
+  studies: 200               # simulated studies of the test's size
+  quantile: 0.95             # the floor passes (d) in this share of them
+  replicates: 500            # bootstrap replicates per simulated study
+  seed: 0
 
 hydra:
   run:

@@ -12,6 +12,7 @@ from pipeline.core.stats import (
     hierarchical_bootstrap,
     iqm,
     mcnemar_exact,
+    shared_start_bootstrap,
     stratified_bootstrap_iqm,
 )
 from pipeline.skills.h2.oracle import action_values
@@ -104,3 +105,49 @@ def test_stratified_bootstrap_iqm_brackets_the_iqm():
     point, lo, hi = stratified_bootstrap_iqm(values, np.random.default_rng(0), 500, 0.95)
     assert point == pytest.approx(iqm(np.concatenate(list(values.values()))))
     assert lo <= point <= hi
+
+
+def test_shared_start_bootstrap_of_constant_differences_is_that_constant():
+    diffs = {"a": np.full((3, 50), 0.2), "b": np.full((2, 30), 0.2)}
+    assert shared_start_bootstrap(diffs, np.random.default_rng(0), 200, 0.9) == pytest.approx(
+        (0.2, 0.2, 0.2)
+    )
+
+
+def test_shared_start_bootstrap_matches_a_plain_loop_on_a_fixed_example():
+    rng = np.random.default_rng(5)
+    diffs = {a: rng.normal(m, 1, (3, 60)) for a, m in (("a", 0.0), ("b", 0.5))}
+    mean, lo, hi = shared_start_bootstrap(diffs, np.random.default_rng(7), 4000, 0.9)
+    assert mean == pytest.approx(np.mean([d.mean() for d in diffs.values()]))
+    ref_rng, reps = np.random.default_rng(8), []
+    for _ in range(4000):
+        arena_means = []
+        for d in diffs.values():
+            starts = ref_rng.integers(0, d.shape[1], d.shape[1])  # once, for every seed
+            seeds = ref_rng.integers(0, d.shape[0], d.shape[0])
+            arena_means.append(d[seeds][:, starts].mean())
+        reps.append(np.mean(arena_means))
+    ref_lo, ref_hi = np.quantile(reps, [0.05, 0.95])
+    assert lo < mean < hi
+    assert lo == pytest.approx(ref_lo, abs=0.03) and hi == pytest.approx(ref_hi, abs=0.03)
+
+
+def test_a_start_shared_by_every_seed_widens_the_interval_over_independent_draws():
+    """Seeds that fail on the same hard starts: independent resampling is overconfident."""
+    hard = np.zeros(200)
+    hard[:20] = -1.0  # every seed loses the same 10 % of the starts
+    same = np.tile(hard, (5, 1))
+    _, lo_shared, hi_shared = shared_start_bootstrap(
+        {"a": same}, np.random.default_rng(0), 2000, 0.9
+    )
+    _, lo_indep, hi_indep = hierarchical_bootstrap(
+        {"a": list(same)}, np.random.default_rng(0), 2000, 0.9
+    )
+    assert hi_shared - lo_shared > 1.8 * (hi_indep - lo_indep)
+
+
+def test_shared_start_bootstrap_refuses_ragged_or_empty_arrays():
+    with pytest.raises(ValueError, match="seeds, shared starts"):
+        shared_start_bootstrap({"a": np.zeros(10)}, np.random.default_rng(0), 10, 0.9)
+    with pytest.raises(ValueError, match="seeds, shared starts"):
+        shared_start_bootstrap({"a": np.zeros((0, 10))}, np.random.default_rng(0), 10, 0.9)

@@ -6,16 +6,15 @@ import pytest
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.mdp.rules import EXIT_VALUE
 from pipeline.skills.h2.measures import H2Settings, exit_errors, unit_measures
-from pipeline.skills.h2.verdict import Thresholds, Unit, decide
+from pipeline.skills.h2.verdict import Margins, Thresholds, Unit, decide
 
+M = Margins(success_margin=0.03, return_margin=1.0, unit_loss=0.10)
 TH = Thresholds(
     exact_agreement=1.0,
     a1_margin=-0.03,
     a1_min=0.90,
     t5_margin=0.01,
-    success_margin=0.03,
-    return_margin=1.0,
-    unit_loss=0.10,
+    margins={"qlearning": M},
     replicates=500,
     seed=0,
 )
@@ -46,34 +45,54 @@ def units(a1, t5, lose_share, exact=1.0, seeds=3, starts=400):
 
 
 def test_pi_m_prime_equal_to_pi_m_passes_every_criterion():
-    v = decide(units(a1=1.0, t5=0.0, lose_share=0.0), TH)
+    v = decide(units(a1=1.0, t5=0.0, lose_share=0.0), TH, M)
     assert v.verdict == "pass" and v.failed == []
     assert v.pooled["d_success"] == v.pooled["d_success_lo"] == 0.0
     assert set(v.arenas) == set(ARENAS) and v.arenas["corridor"]["seeds"] == 3
 
 
 def test_a_policy_that_always_turns_fails_b_c_and_d():
-    v = decide(units(a1=0.30, t5=0.40, lose_share=0.6), TH)
+    v = decide(units(a1=0.30, t5=0.40, lose_share=0.6), TH, M)
     assert v.verdict == "fail" and v.failed == ["b", "c", "d"]
 
 
 def test_a_broken_construction_fails_a_alone():
-    v = decide(units(a1=1.0, t5=0.0, lose_share=0.0, exact=0.97), TH)
+    v = decide(units(a1=1.0, t5=0.0, lose_share=0.0, exact=0.97), TH, M)
     assert v.failed == ["a"]
 
 
 def test_a_small_loss_inside_the_margin_passes_and_one_outside_fails():
-    assert decide(units(a1=0.95, t5=0.02, lose_share=0.01), TH).verdict == "pass"
-    assert decide(units(a1=0.95, t5=0.02, lose_share=0.05), TH).failed == ["d"]
+    assert decide(units(a1=0.95, t5=0.02, lose_share=0.01), TH, M).verdict == "pass"
+    assert decide(units(a1=0.95, t5=0.02, lose_share=0.05), TH, M).failed == ["d"]
 
 
 def test_agents_without_an_exact_model_skip_a():
-    assert decide(units(a1=1.0, t5=0.0, lose_share=0.0, exact=None), TH).verdict == "pass"
+    assert decide(units(a1=1.0, t5=0.0, lose_share=0.0, exact=None), TH, M).verdict == "pass"
 
 
 def test_no_unit_is_refused():
     with pytest.raises(ValueError, match="no Hypothesis 2 unit"):
-        decide([], TH)
+        decide([], TH, M)
+
+
+def test_seeds_of_an_arena_on_different_starts_are_refused():
+    ragged = units(a1=1.0, t5=0.0, lose_share=0.0)
+    ragged[1] = Unit(**{**vars(ragged[1]), "d_success": np.zeros(10), "d_return": np.zeros(10)})
+    with pytest.raises(ValueError, match="same starts"):
+        decide(ragged, TH, M)
+
+
+def test_an_agent_without_calibrated_margins_is_refused_with_the_fix():
+    assert TH.for_agent("qlearning") == M
+    with pytest.raises(ValueError, match="verdict.margins.dqn: calibrate"):
+        TH.for_agent("dqn")
+
+
+def test_the_margins_of_each_agent_decide_d():
+    lose = units(a1=0.95, t5=0.02, lose_share=0.05)
+    wide = Margins(success_margin=0.10, return_margin=10.0, unit_loss=0.10)
+    assert decide(lose, TH, M).failed == ["d"]
+    assert decide(lose, TH, wide).verdict == "pass"
 
 
 def towards_light(obs):

@@ -3,6 +3,8 @@
 * :func:`mcnemar_exact`: the exact (binomial) McNemar test of paired successes.
 * :func:`hierarchical_bootstrap`: CI of a mean paired difference with seeds resampled
   within each arena and starts within each seed (arenas weigh equally).
+* :func:`shared_start_bootstrap`: the same when every seed of an arena is measured on the
+  same starts: a replicate resamples the seeds and, once for all of them, the starts.
 * :func:`iqm` and :func:`stratified_bootstrap_iqm`: the interquartile mean over units and
   its CI with units resampled within their arena (as rliable does for runs within tasks).
 """
@@ -61,6 +63,47 @@ def hierarchical_bootstrap(
     alpha = (1 - level) / 2
     lo, hi = np.quantile(total, [alpha, 1 - alpha])
     return point, float(lo), float(hi)
+
+
+def shared_start_bootstrap(
+    diffs: Mapping[str, np.ndarray],
+    rng: np.random.Generator,
+    replicates: int,
+    level: float,
+    chunk: int = 250,
+) -> tuple[float, float, float]:
+    """``(mean, lo, hi)`` of the mean paired difference, seeds measured on shared starts.
+
+    ``diffs[arena]`` is ``(seeds, starts)``: row ``i`` the per-start differences of seed
+    ``i``, column ``j`` the same start for every seed. A replicate resamples, in every
+    arena, the seeds (rows) with replacement and the starts (columns) with replacement
+    *once*, so a start that all seeds share counts as one draw, not as one per seed; the
+    statistic is the mean over arenas of the mean of the resampled block.
+
+    Raises:
+        ValueError: for an arena whose array is not 2-D or has no seed or no start.
+
+    """
+    for arena, d in diffs.items():
+        if np.ndim(d) != 2 or 0 in np.shape(d):
+            raise ValueError(
+                f"{arena}: the differences must be (seeds, shared starts), got {np.shape(d)}"
+            )
+    point = float(np.mean([np.mean(d) for d in diffs.values()]))
+    total = np.zeros(replicates)
+    for d in diffs.values():
+        d = np.asarray(d, dtype=np.float64)
+        n_seeds, n_starts = d.shape
+        for lo in range(0, replicates, chunk):
+            r = min(chunk, replicates - lo)
+            cols = rng.integers(0, n_starts, (r, n_starts))
+            rows = rng.integers(0, n_seeds, (r, n_seeds))
+            per_seed = d[:, cols].mean(axis=2)  # (seeds, r): each seed on the drawn starts
+            total[lo : lo + r] += np.take_along_axis(per_seed.T, rows, axis=1).mean(axis=1)
+    total /= len(diffs)
+    alpha = (1 - level) / 2
+    lo_q, hi_q = np.quantile(total, [alpha, 1 - alpha])
+    return point, float(lo_q), float(hi_q)
 
 
 def iqm(values: np.ndarray) -> float:

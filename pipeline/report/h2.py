@@ -24,7 +24,7 @@ from pipeline.core.paths import retrain_dir, verify_dir
 from pipeline.mdp.rules import RULE_NAMES
 from pipeline.report.tables import fmt, markdown_table, read_json
 from pipeline.skills.figures import exit_figure, loss_figure
-from pipeline.skills.h2.verdict import Thresholds, Unit, Verdict, decide
+from pipeline.skills.h2.verdict import Margins, Thresholds, Unit, Verdict, decide
 
 #: pi_M of another seed inside the skill: judged like a rule, it shows what the criteria
 #: make of the learner's own noise.
@@ -47,9 +47,16 @@ Verified = dict[tuple[str, int], tuple[dict[str, float], dict[str, np.ndarray]]]
 
 
 def read_verified(study: Any, root: Path, agent: str, skill: str) -> Verified:
-    """Every verify stage's outputs of one agent x skill over the study, each read once."""
+    """Every verify stage's outputs of one agent x skill over the study, each read once.
+
+    Raises:
+        ValueError: for a unit without its floor, or seeds of an arena measured on
+            different paired starts (the verdict pairs them start by start).
+
+    """
     out: Verified = {}
     for arena in study.arenas:
+        first = None
         for seed in study.seeds:
             verify = verify_dir(arena, agent, skill, seed, root)
             m = read_json(verify / "verify.json")
@@ -58,7 +65,15 @@ def read_verified(study: Any, root: Path, agent: str, skill: str) -> Verified:
                     f"{verify}/verify.json has no floor (skill/floor/*): run verify with "
                     "reference_train_dir and reference_seed (dvc repro verify)"
                 )
-            out[arena, seed] = m, load_npz(verify / "h2.npz")[1]
+            h2 = load_npz(verify / "h2.npz")[1]
+            if first is None:
+                first = h2["starts"]
+            elif not np.array_equal(first, h2["starts"]):
+                raise ValueError(
+                    f"{verify}/h2.npz was measured on other paired starts than seed "
+                    f"{study.seeds[0]} of {arena}: rerun verify with one eval.seed and h2.starts"
+                )
+            out[arena, seed] = m, h2
     return out
 
 
@@ -82,7 +97,7 @@ def unit_of(
 
 def judge(
     verified: Verified, root: Path, agent: str, skill: str, rule: str, th: Thresholds
-) -> tuple[Verdict, list[dict[str, Any]]]:
+) -> tuple[Verdict, list[dict[str, Any]]]:  # the (d) margins: th.for_agent(agent)
     """The verdict of one agent x skill x rule and one row per unit (for the reading)."""
     units, rows = [], []
     for (arena, seed), (m, h2) in verified.items():
@@ -105,7 +120,7 @@ def judge(
                 "M' return pi_M' / pi_M": m_prime(root, arena, agent, skill, rule, seed),
             }
         )
-    return decide(units, th), rows
+    return decide(units, th, th.for_agent(agent)), rows
 
 
 def m_prime(root: Path, arena: str, agent: str, skill: str, rule: str, seed: int) -> str:
@@ -125,12 +140,17 @@ def summary_keys(prefix: str, v: Verdict) -> dict[str, Any]:
     return out
 
 
-def verdict_table(verdicts: Mapping[str, Verdict]) -> str:
-    """One row per agent x rule: the verdict, the failed criteria and the pooled figures."""
+def verdict_table(verdicts: Mapping[str, Verdict], floors: Mapping[str, Verdict]) -> str:
+    """One row per agent x rule: the verdict, the failed criteria and the pooled figures.
+
+    ``floors[case]`` is the verdict of the case's noise floor (pi_M of another seed inside
+    the skill, judged under the same margins), shown beside it.
+    """
     rows = [
         {
             "case": case,
             "verdict": v.verdict.upper(),
+            "floor": floors[case].verdict.upper(),
             "failed": ", ".join(v.failed) or "–",
             "IQM a1 - floor [95% CI]": f"{fmt(v.pooled['a1_gap_iqm'])} "
             f"[{fmt(v.pooled['a1_gap_iqm_lo'])}, {fmt(v.pooled['a1_gap_iqm_hi'])}]",
@@ -142,32 +162,38 @@ def verdict_table(verdicts: Mapping[str, Verdict]) -> str:
         }
         for case, v in verdicts.items()
     ]
-    columns = ["case", "verdict", "failed", "IQM a1 - floor [95% CI]", "d success [90% CI]"]
+    columns = ["case", "verdict", "floor", "failed", "IQM a1 - floor [95% CI]"]
+    columns.append("d success [90% CI]")
     return markdown_table(rows, [*columns, "d return [90% CI]", "units"])
 
 
-def reading(case: str, v: Verdict, rows: Sequence[dict[str, Any]], th: Thresholds) -> str:
+def reading(
+    case: str, v: Verdict, rows: Sequence[dict[str, Any]], th: Thresholds, margins: Margins
+) -> str:
     """The plain reading of one verdict: what holds, and for a FAIL why."""
     half = (v.pooled["d_success_hi"] - v.pooled["d_success_lo"]) / 2
     lines = [
         f"**{case}: {v.verdict.upper()}.** With {v.pooled['units']:.0f} units the paired "
-        f"success difference is resolved to +-{half:.3f} (half the 90 % CI; the margin is "
-        f"+-{th.success_margin}).",
+        f"success difference is resolved to +-{half:.3f} (half the 90 % CI; the calibrated "
+        f"margins are +-{margins.success_margin} in success, +-{margins.return_margin} in "
+        f"return, {margins.unit_loss} for one unit).",
     ]
     for criterion in v.failed:
-        why = _replication(criterion, v, rows, th)
+        why = _replication(criterion, v, rows, th, margins)
         lines.append(f"- failed ({criterion}): {WHAT[criterion]}; {why}")
     lines += ["", markdown_table(rows, list(rows[0])) if rows else ""]
     return "\n".join(lines)
 
 
-def _replication(criterion: str, v: Verdict, rows: Sequence[dict[str, Any]], th: Thresholds) -> str:
+def _replication(
+    criterion: str, v: Verdict, rows: Sequence[dict[str, Any]], th: Thresholds, margins: Margins
+) -> str:
     if criterion == "b":
         bad = [r for r in rows if r["a1"] < th.a1_min or r["a1"] - r["a1 floor"] < th.a1_margin]
     elif criterion == "c":
         bad = [r for r in rows if r["t5"] > r["t5 floor"] + th.t5_margin]
     elif criterion == "d":
-        bad = [r for r in rows if r["d success"] < -th.success_margin]
+        bad = [r for r in rows if r["d success"] < -margins.success_margin]
     else:
         return f"lowest exact agreement {fmt(v.pooled['exact_min'])}"
     where = ", ".join(f"{r['arena']} seed {r['seed']}" for r in bad) or "no single unit"
@@ -247,16 +273,19 @@ def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
     verify_cfg = OmegaConf.load(CONF_DIR / "verify.yaml")
     th = Thresholds(**container(verify_cfg.verdict))
     layouts = {a: load_layout(load_group("arena", a)) for a in s.arenas}
-    judged, readings, summary, figures = {}, [], {}, {}
+    judged, floors, readings, summary, figures = {}, {}, [], {}, {}
     for agent in s.skill_agents:
+        margins = th.for_agent(agent)
+        summary.update({f"h2/{agent}/margins/{k}": v for k, v in vars(margins).items()})
         for skill in s.skills:
             verified = read_verified(s, root, agent, skill)
+            floor, _ = judge(verified, root, agent, skill, FLOOR, th)
             for rule in (*RULE_NAMES, FLOOR):
                 case = case_name(agent, skill, rule, s.skills)
                 v, rows = judge(verified, root, agent, skill, rule, th)
-                judged[case] = v
+                judged[case], floors[case] = v, floor
                 summary.update(summary_keys(f"h2/{case}", v))
-                readings.append(reading(case, v, rows, th))
+                readings.append(reading(case, v, rows, th, margins))
             name = f"h2_losses_{agent}_{skill}.png"
             visits = loss_visits(verified, [*RULE_NAMES, FLOOR])
             large = float(verify_cfg.h2.loss_large)
@@ -271,5 +300,5 @@ def verdicts(cfg: DictConfig) -> tuple[dict[str, Any], str, dict[str, Any]]:
             title = f"{agent} / {skill}: where pi_M' leaves the skill from its large losses"
             figures[name] = exit_figure(layouts, float(cfg.rf.k_min), points, title)
             readings.append(f"![R' at the exits of large losses, {agent} / {skill}]({name})")
-    text = "\n\n".join([verdict_table(judged), *readings])
+    text = "\n\n".join([verdict_table(judged, floors), *readings])
     return summary, text, figures

@@ -27,6 +27,7 @@ from pipeline.agents import registry
 from pipeline.agents.limits import check_limits
 from pipeline.arena.schema import ArenaSchema, RFSchema, RobotSchema
 from pipeline.core.config import known_options
+from pipeline.skills.h2.calibration import CalibrationSettings
 from pipeline.skills.h2.measures import H2Settings
 from pipeline.skills.h2.verdict import Thresholds
 from pipeline.transfer.order import OrderSettings
@@ -147,6 +148,7 @@ class VerifySchema(SkillStageSchema):
     reference_seed: int | None = None
     h2: H2Settings = MISSING
     verdict: Thresholds = MISSING
+    calibration: CalibrationSettings = MISSING
 
 
 @dataclass
