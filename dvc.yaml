@@ -45,6 +45,7 @@ stages:
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
+      - pipeline/skills/exits.py
       - pipeline/skills/experience.py
       - pipeline/skills/h2/__init__.py
       - pipeline/skills/h2/calibration.py
@@ -54,6 +55,7 @@ stages:
       - pipeline/skills/h2/verdict.py
       - pipeline/skills/predicate.py
       - pipeline/skills/rf.py
+      - pipeline/skills/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/train.py
       - pipeline/tracking
@@ -181,11 +183,13 @@ stages:
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
+      - pipeline/skills/exits.py
       - pipeline/skills/experience.py
       - pipeline/skills/h2
       - pipeline/skills/kept.py
       - pipeline/skills/predicate.py
       - pipeline/skills/rf.py
+      - pipeline/skills/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/retrain.py
       - pipeline/tracking
@@ -256,11 +260,13 @@ stages:
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
+      - pipeline/skills/exits.py
       - pipeline/skills/experience.py
       - pipeline/skills/h2
       - pipeline/skills/kept.py
       - pipeline/skills/predicate.py
       - pipeline/skills/rf.py
+      - pipeline/skills/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/verify.py
       - pipeline/tracking
@@ -328,6 +334,7 @@ stages:
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
+      - pipeline/skills/exits.py
       - pipeline/skills/experience.py
       - pipeline/skills/h2/__init__.py
       - pipeline/skills/h2/calibration.py
@@ -337,6 +344,7 @@ stages:
       - pipeline/skills/h2/verdict.py
       - pipeline/skills/predicate.py
       - pipeline/skills/rf.py
+      - pipeline/skills/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/transfer.py
       - pipeline/tracking
@@ -387,6 +395,7 @@ stages:
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
+      - pipeline/skills/exits.py
       - pipeline/skills/experience.py
       - pipeline/skills/figures.py
       - pipeline/skills/h2/__init__.py
@@ -397,6 +406,7 @@ stages:
       - pipeline/skills/h2/verdict.py
       - pipeline/skills/predicate.py
       - pipeline/skills/rf.py
+      - pipeline/skills/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/report.py
       - pipeline/tracking

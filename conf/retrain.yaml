@@ -18,12 +18,21 @@ defaults:
   - experiment: null       # conf/experiment/: changes on top of all of the above
 
 seed: 0                      # drives starts and exploration of the Q-learner on M'
-rule: exit_value             # exit reward: paper (eq. 3, Q_M(s, a)) or exit_value (r + gamma V_M(s'))
+rule: exit_value             # exit reward: paper (eq. 3, Q_M(s, a)) or exit_value (r + gamma V_M(s'));
+                             # or measured by rollout (pipeline/skills/tables.py): oracle, return_to_go
 extract_dir: artifacts/extract/${arena.name}-${agent.name}-${skill.name}/seed${seed}   # holds skill_rf.npz
 out_dir: ${urf.out_dir:retrain/${arena.name}-${agent.name}-${skill.name}/${rule}-seed${seed}}
 
 agent:
   select_by: return          # policy selection on M': mean discounted return in M'
+
+# The exit rewards measured in the simulator (rule=oracle or return_to_go), written to
+# out_dir/exit_table.npz: tables per (cell, action) of Q^{pi_M}(pose, a) by rollout
+tables:
+  cells: qlearning           # the agent whose discretisation indexes the tables (every agent's)
+  episodes: 2000             # return_to_go: greedy episodes of pi_M from starts of M ...
+  seed: 777                  # ... drawn with this seed (not eval.seed: not the verify starts)
+  cap: 8                     # oracle: rolled-out exits of pi_M's experience per (cell, action)
 
 eval:
   episodes: 200              # greedy episodes of M' from skill starts (mean return of pi_M', pi_M)

@@ -106,6 +106,45 @@ def test_retrain_learns_on_m_prime_for_both_rules(retrained):
         assert metrics[rule]["retrain/mean_steps"] < 500
 
 
+def test_table_rules_retrain_on_an_r_prime_measured_by_rollout_and_verify_reads_it(
+    trained, extracted, retrained, tmp_path_factory, tmp_path
+):
+    dirs = dict(retrained[0])
+    for rule in ("oracle", "return_to_go"):
+        out = tmp_path_factory.mktemp(f"retrain-{rule}")
+        args = stage_args(extract_dir=extracted[0], out_dir=out)
+        tables = ["tables.episodes=64", "tables.cap=2"]
+        metrics = retrain.run(
+            config("retrain", *args, f"rule={rule}", *TINY_AGENT, *TINY_EVAL, *tables)
+        )
+        meta, table = load_npz(out / "exit_table.npz")
+        assert meta["rule"] == rule and meta["cells"] == meta["discretisation"]
+        assert table["mean"].shape == table["count"].shape == (20480, 3)
+        assert table["count"].sum() > 0 and metrics["retrain/steps"] == 4000
+        assert load_npz(out / "q_skill.npz")[0]["rule"] == rule
+        dirs[rule] = out
+    assert np.isnan(load_npz(dirs["oracle"] / "exit_table.npz")[1]["fill"])  # learned elsewhere
+    assert float(load_npz(dirs["return_to_go"] / "exit_table.npz")[1]["fill"]) == -1.0
+    args = stage_args(
+        train_dir=trained,
+        extract_dir=extracted[0],
+        out_dir=tmp_path,
+        **{f"retrain_dirs.{rule}": d for rule, d in retrained[0].items()},
+    )
+    more = [f"+retrain_dirs.{rule}={dirs[rule]}" for rule in ("oracle", "return_to_go")]
+    metrics = verify.run(config("verify", *args, *more, *TINY_VERIFY))
+    table = (tmp_path / "verify.md").read_text()
+    for rule in ("paper", "exit_value", "oracle", "return_to_go"):
+        assert f"| {rule} |" in table and 0 <= metrics[f"skill/{rule}/composite_success"] <= 1
+
+
+def test_an_unknown_rule_is_refused_naming_the_known_ones(extracted, tmp_path):
+    args = stage_args(extract_dir=extracted[0], out_dir=tmp_path / "x")
+    with pytest.raises(ValueError, match="rule must be one of"):
+        retrain.run(config("retrain", *args, "rule=optimistic"))
+    assert not (tmp_path / "x").exists()
+
+
 def test_verify_writes_the_table(trained, extracted, retrained, tmp_path):
     dirs, _ = retrained
     args = stage_args(

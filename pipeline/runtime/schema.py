@@ -30,6 +30,7 @@ from pipeline.core.config import known_options
 from pipeline.skills.h2.calibration import CalibrationSettings
 from pipeline.skills.h2.measures import H2Settings
 from pipeline.skills.h2.verdict import Thresholds
+from pipeline.skills.tables import TableSettings
 from pipeline.transfer.order import OrderSettings
 
 
@@ -135,6 +136,7 @@ class RetrainSchema(SkillStageSchema):
 
     rule: str = MISSING
     extract_dir: str = MISSING
+    tables: TableSettings = MISSING
 
 
 @dataclass

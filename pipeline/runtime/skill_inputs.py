@@ -21,14 +21,21 @@ from pipeline.agents.base import Agent, QFunction
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.robot import RobotSpec
-from pipeline.core.config import container
+from pipeline.core.config import container, load_group
 from pipeline.core.io import load_npz
-from pipeline.mdp.rules import RULE_NAMES, exit_rule
+from pipeline.mdp.rules import PAPER, RULE_NAMES, ExitRule, exit_rule
 from pipeline.skills.experience import Experience
 from pipeline.skills.h2.unit import UnitPolicies
 from pipeline.skills.kept import kept_arrays, thaw
 from pipeline.skills.predicate import Skill, skill_states
-from pipeline.skills.rf import ExitRF
+from pipeline.skills.rf import ExitRF, exit_rf
+from pipeline.skills.tables import (
+    TABLE_RULES,
+    TableExits,
+    TableSettings,
+    from_arrays,
+    table_exits,
+)
 
 #: Arena keys that do not change the arena (how many copies run side by side).
 _NOT_LAYOUT = ("copies",)
@@ -209,19 +216,76 @@ def load_skill_rf(
     return q, exits, data["starts"]
 
 
-def load_unit(p: SkillSetup, cfg: DictConfig) -> UnitPolicies:
-    """pi_M, its experience, pi_M' per rule and the optional reference pi_M, all checked."""
-    pi_m = load_pi_m(p, cfg, cfg.train_dir)
+def load_experience(p: SkillSetup, cfg: DictConfig) -> Experience:
+    """pi_M's experience as the extract stage kept it (``extract_dir/experience.npz``)."""
     path = Path(cfg.extract_dir) / "experience.npz"
     _, data = load_checked(path, p.meta(cfg), tuple(f.name for f in fields(Experience)))
-    exp = Experience.from_arrays(data)
+    return Experience.from_arrays(data)
+
+
+def table_cells(p: SkillSetup, cells_agent: str) -> Discretiser:
+    """The discretisation of the exit tables: the agent's own, else ``cells_agent``'s."""
+    if p.states is not None:
+        return p.states
+    other = registry.get(cells_agent)
+    states = other.states(other.config(load_group("agent", cells_agent)), p.n_sensors)
+    if states is None:
+        raise ValueError(f"tables.cells={cells_agent} has no discretisation: name a tabular agent")
+    return states
+
+
+def rule_exits(
+    cfg: DictConfig, p: SkillSetup, batch: ArenaBatch, pi_m: QFunction, learned: ExitRF
+) -> tuple[ExitRF, ExitRule, TableExits | None]:
+    """What M' pays for ``cfg.rule``: the learned R' and its rule, or a table rule's R'.
+
+    A table rule's R' is measured here in ``batch`` (:func:`~pipeline.skills.tables.table_exits`,
+    settings ``cfg.tables``) and paid as ``paper`` pays; it is also returned as the table
+    to keep (else None).
+    """
+    rule = str(cfg.rule)
+    if rule not in TABLE_RULES:
+        return learned, exit_rule(rule), None
+    settings = TableSettings(**container(cfg.tables))
+    cells = table_cells(p, settings.cells)
+    table = table_exits(
+        rule, batch, pi_m.act, learned, cells, p.config.gamma, settings,
+        lambda: load_experience(p, cfg),
+    )  # fmt: skip
+    return table, PAPER, table
+
+
+def check_rule(rule: str) -> None:
+    """Refuse a rule that is neither a learned one nor a table rule (one line)."""
+    if rule not in TABLE_RULES:
+        exit_rule(rule)
+
+
+def load_unit(p: SkillSetup, cfg: DictConfig) -> UnitPolicies:
+    """pi_M, its experience, pi_M' (and a table rule's R') per rule, the reference pi_M."""
+    pi_m = load_pi_m(p, cfg, cfg.train_dir)
+    exp = load_experience(p, cfg)
     rules = list(cfg.retrain_dirs)
     if not rules:
-        raise ValueError(f"retrain_dirs must map rules of {RULE_NAMES} to directories, got {rules}")
+        known = (*RULE_NAMES, *TABLE_RULES)
+        raise ValueError(f"retrain_dirs must map rules of {known} to directories, got {rules}")
     for rule in rules:
-        exit_rule(rule)  # an unknown rule: refused here
+        check_rule(rule)  # an unknown rule: refused here
     pi_skill = {rule: load_pi_skill(p, cfg, rule, cfg.retrain_dirs[rule]) for rule in rules}
-    return UnitPolicies(pi_m, exp, pi_skill, load_floor(p, cfg))
+    tables = {
+        rule: load_table(p, cfg, pi_m, cfg.retrain_dirs[rule])
+        for rule in rules
+        if rule in TABLE_RULES
+    }
+    return UnitPolicies(pi_m, exp, pi_skill, load_floor(p, cfg), tables)
+
+
+def load_table(p: SkillSetup, cfg: DictConfig, pi_m: QFunction, directory: str | Path) -> ExitRF:
+    """The R' a table rule's retrain stage measured (``exit_table.npz``), checked."""
+    path = Path(directory) / "exit_table.npz"
+    meta, data = load_checked(path, p.meta(cfg), ("mean", "count", "fill"))
+    cells = Discretiser.from_dict(meta["cells"])
+    return from_arrays(exit_rf(pi_m, p.skill, p.states, p.n_actions), cells, data)
 
 
 def load_floor(p: SkillSetup, cfg: DictConfig) -> QFunction | None:

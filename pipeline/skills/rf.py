@@ -93,13 +93,18 @@ class SkillRF:
             ``(mean, count)``, both ``[S, A]``; ``mean`` is NaN where no exit was given.
 
         """
-        shape = self.q_exit.shape
-        flat = np.ravel_multi_index((s, a), shape)
         paid = rule.pay(self, s, a, r, s_next, terminated)
-        count = np.bincount(flat, minlength=shape[0] * shape[1]).reshape(shape)
-        total = np.bincount(flat, weights=paid, minlength=count.size).reshape(shape)
-        mean = np.divide(total, count, out=np.full(shape, np.nan), where=count > 0)
-        return mean, count
+        return cell_means(s, a, paid, self.q_exit.shape)
+
+
+def cell_means(
+    cells: np.ndarray, actions: np.ndarray, values: np.ndarray, shape: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per ``(cell, action)`` the mean of ``values`` and the count (mean NaN where none)."""
+    flat = np.ravel_multi_index((cells, actions), shape)
+    count = np.bincount(flat, minlength=shape[0] * shape[1]).reshape(shape)
+    total = np.bincount(flat, weights=values, minlength=count.size).reshape(shape)
+    return np.divide(total, count, out=np.full(shape, np.nan), where=count > 0), count
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,10 +20,17 @@ from omegaconf import DictConfig
 from pipeline.agents.base import Trained, TrainJob
 from pipeline.arena.evaluate import evaluate
 from pipeline.core.config import container
-from pipeline.core.io import save_csv, save_json
-from pipeline.mdp.rules import ExitRule, exit_rule
+from pipeline.core.io import save_csv, save_json, save_npz
+from pipeline.mdp.rules import ExitRule
 from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
-from pipeline.runtime.skill_inputs import SkillSetup, arena_batch, load_skill_rf, skill_setup
+from pipeline.runtime.skill_inputs import (
+    SkillSetup,
+    arena_batch,
+    check_rule,
+    load_skill_rf,
+    rule_exits,
+    skill_setup,
+)
 from pipeline.skills.env import SkillEnv
 
 log = logging.getLogger(__name__)
@@ -53,14 +60,20 @@ def learn_on_skill(
 def run(cfg: DictConfig) -> dict[str, float]:
     """Train the configured agent on M' for ``cfg.rule``; returns its metrics."""
     p = skill_setup(cfg)
-    rule = exit_rule(str(cfg.rule))
+    name_of_rule = str(cfg.rule)
+    check_rule(name_of_rule)
     out = Path(cfg.out_dir)
-    meta = p.meta(cfg, rule=rule.name, extract_dir=str(cfg.extract_dir))
+    meta = p.meta(cfg, rule=name_of_rule, extract_dir=str(cfg.extract_dir))
     pi_m, exits, pool = load_skill_rf(p, cfg.extract_dir, meta)
-    name = f"{cfg.arena.name}/{cfg.agent.name}/{p.skill.name}/{rule}/seed {cfg.seed}"
+    name = f"{cfg.arena.name}/{cfg.agent.name}/{p.skill.name}/{name_of_rule}/seed {cfg.seed}"
     log.info("retraining %s on M': %d steps, %d start poses", name, p.config.total_steps, len(pool))
     batch = arena_batch(cfg)
     try:
+        exits, rule, table = rule_exits(cfg, p, batch, pi_m, exits)
+        if table is not None:  # a table rule's R', measured now
+            save_npz(
+                out / "exit_table.npz", {**meta, "cells": table.cells.to_dict()}, **table.arrays()
+            )
         env = SkillEnv(batch, exits, rule, pool)
         result = learn_on_skill(cfg, p, env, rule, meta)
         starts = env.sample_starts(np.random.default_rng(cfg.eval.seed), int(cfg.eval.episodes))

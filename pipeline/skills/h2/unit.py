@@ -35,7 +35,7 @@ Metrics (``skill/`` namespace; ``<rule>`` is ``paper`` or ``exit_value``):
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,12 +43,13 @@ from pipeline.agents.base import QFunction
 from pipeline.arena.discretise import Discretiser
 from pipeline.arena.episodes import ArenaBatch
 from pipeline.arena.evaluate import evaluate
-from pipeline.mdp.rules import RULE_NAMES, exit_rule
+from pipeline.mdp.rules import PAPER, RULE_NAMES, ExitRule, exit_rule
 from pipeline.skills.experience import Experience, record_rollouts
 from pipeline.skills.h2.checks import composite_policy, learned_agreement, model_check
 from pipeline.skills.h2.measures import H2Settings, exit_errors, exit_metrics, unit_measures
 from pipeline.skills.predicate import Skill
-from pipeline.skills.rf import exit_rf
+from pipeline.skills.rf import ExitRF, exit_rf
+from pipeline.skills.tables import TABLE_RULES
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +61,8 @@ class UnitPolicies:
         exp: pi_M's epsilon-greedy experience (the extract stage's ``experience.npz``).
         pi_skill: pi_M' of each exit rule (the retrain stage's models).
         floor: pi_M of another training seed (the noise floor), or None.
+        tables: R' of each table rule among them (:mod:`pipeline.skills.tables`), paid
+            as ``paper`` pays (``Q(o, a)`` of the exit pair).
 
     """
 
@@ -67,6 +70,13 @@ class UnitPolicies:
     exp: Experience
     pi_skill: dict[str, QFunction]
     floor: QFunction | None
+    tables: dict[str, ExitRF] = field(default_factory=dict)
+
+    def exits(self, rule: str, learned: ExitRF) -> tuple[ExitRF, ExitRule]:
+        """The R' pi_M' of ``rule`` was trained on, and the rule that pays it."""
+        if rule in self.tables:
+            return self.tables[rule], PAPER
+        return learned, exit_rule(rule)
 
 
 def unit_metrics(
@@ -109,8 +119,9 @@ def unit_metrics(
     )
     for rule, pi in pi_skill.items():
         large = arrays[f"loss_{rule}"] > settings.loss_large
+        paid_by, rule_of = policies.exits(rule, exits)
         found = exit_errors(
-            batch, exits, exit_rule(rule), pi_m.act, pi.act,
+            batch, paid_by, rule_of, pi_m.act, pi.act,
             arrays["visit_pose"][large], arrays["visit_t"][large], gamma,
         )  # fmt: skip
         arrays.update({f"{key}_{rule}": v for key, v in found.items()})
@@ -143,7 +154,8 @@ def _cell(value: float) -> str:
 
 def markdown(metrics: dict[str, float], title: str) -> str:
     """``verify.md``: one row per rule, learned and exact figures side by side."""
-    rules = [r for r in RULE_NAMES if f"skill/{r}/agreement_visited" in metrics]
+    known = (*RULE_NAMES, *TABLE_RULES)
+    rules = [r for r in known if f"skill/{r}/agreement_visited" in metrics]
     get = metrics.get
     lines = [
         f"# {title}",
