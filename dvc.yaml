@@ -117,7 +117,22 @@ stages:
       - pipeline/runtime/schema.py
       - pipeline/runtime/skill_inputs.py
       - pipeline/runtime/sweep.py
-      - pipeline/skills
+      - pipeline/skills/__init__.py
+      - pipeline/skills/env.py
+      - pipeline/skills/exits.py
+      - pipeline/skills/experience.py
+      - pipeline/skills/figures.py
+      - pipeline/skills/h2/__init__.py
+      - pipeline/skills/h2/calibration.py
+      - pipeline/skills/h2/checks.py
+      - pipeline/skills/h2/measures.py
+      - pipeline/skills/h2/oracle.py
+      - pipeline/skills/h2/unit.py
+      - pipeline/skills/h2/verdict.py
+      - pipeline/skills/kept.py
+      - pipeline/skills/predicate.py
+      - pipeline/skills/rf.py
+      - pipeline/skills/tables.py
       - pipeline/stages/__init__.py
       - pipeline/stages/extract.py
       - pipeline/tracking
@@ -185,7 +200,13 @@ stages:
       - pipeline/skills/env.py
       - pipeline/skills/exits.py
       - pipeline/skills/experience.py
-      - pipeline/skills/h2
+      - pipeline/skills/h2/__init__.py
+      - pipeline/skills/h2/calibration.py
+      - pipeline/skills/h2/checks.py
+      - pipeline/skills/h2/measures.py
+      - pipeline/skills/h2/oracle.py
+      - pipeline/skills/h2/unit.py
+      - pipeline/skills/h2/verdict.py
       - pipeline/skills/kept.py
       - pipeline/skills/predicate.py
       - pipeline/skills/rf.py
@@ -262,7 +283,13 @@ stages:
       - pipeline/skills/env.py
       - pipeline/skills/exits.py
       - pipeline/skills/experience.py
-      - pipeline/skills/h2
+      - pipeline/skills/h2/__init__.py
+      - pipeline/skills/h2/calibration.py
+      - pipeline/skills/h2/checks.py
+      - pipeline/skills/h2/measures.py
+      - pipeline/skills/h2/oracle.py
+      - pipeline/skills/h2/unit.py
+      - pipeline/skills/h2/verdict.py
       - pipeline/skills/kept.py
       - pipeline/skills/predicate.py
       - pipeline/skills/rf.py

@@ -13,6 +13,7 @@ from pipeline.core.stats import (
     iqm,
     mcnemar_exact,
     shared_start_bootstrap,
+    spearman_ci,
     stratified_bootstrap_iqm,
 )
 from pipeline.skills.h2.oracle import action_values
@@ -151,3 +152,14 @@ def test_shared_start_bootstrap_refuses_ragged_or_empty_arrays():
         shared_start_bootstrap({"a": np.zeros(10)}, np.random.default_rng(0), 10, 0.9)
     with pytest.raises(ValueError, match="seeds, shared starts"):
         shared_start_bootstrap({"a": np.zeros((0, 10))}, np.random.default_rng(0), 10, 0.9)
+
+
+def test_spearman_ci_is_scipys_rho_with_an_interval_around_it():
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=40)
+    y = x + rng.normal(0, 0.5, 40)
+    rho, lo, hi = spearman_ci(x, y, np.random.default_rng(0), 500, 0.95)
+    assert rho == pytest.approx(scipy.stats.spearmanr(x, y).statistic)
+    assert 0 < lo < rho < hi <= 1
+    with pytest.raises(ValueError, match=">= 3 pairs"):
+        spearman_ci(x[:2], y[:2], np.random.default_rng(0), 10, 0.9)

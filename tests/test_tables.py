@@ -61,7 +61,7 @@ def test_the_oracle_pays_the_mean_rollout_value_of_its_exits_and_learned_values_
     assert 0 < table.count.sum() == len(kept) and table.count.max() <= 3
     worth = discounted_rollouts(arena, towards_light, probe_rows(kept.pose, kept.t, kept.a), GAMMA)
     cells = CELLS(kept.obs)
-    for c, a in {(int(c), int(a)) for c, a in zip(cells, kept.a)}:
+    for c, a in {(int(c), int(a)) for c, a in zip(cells, kept.a, strict=True)}:
         same = (cells == c) & (kept.a == a)
         assert table.mean[c, a] == pytest.approx(worth.returns[same].mean(), abs=1e-12)
     single = table.count[cells, kept.a] == 1  # one rollout: exactly its return

@@ -5,6 +5,7 @@
   within each arena and starts within each seed (arenas weigh equally).
 * :func:`shared_start_bootstrap`: the same when every seed of an arena is measured on the
   same starts: a replicate resamples the seeds and, once for all of them, the starts.
+* :func:`spearman_ci`: Spearman's rank correlation with a bootstrap CI over the pairs.
 * :func:`iqm` and :func:`stratified_bootstrap_iqm`: the interquartile mean over units and
   its CI with units resampled within their arena (as rliable does for runs within tasks).
 """
@@ -13,6 +14,7 @@ from collections.abc import Mapping, Sequence
 from math import comb
 
 import numpy as np
+from scipy.stats import spearmanr
 
 
 def mcnemar_exact(b: int, c: int) -> float:
@@ -127,3 +129,28 @@ def stratified_bootstrap_iqm(
     alpha = (1 - level) / 2
     lo, hi = np.quantile(stats, [alpha, 1 - alpha])
     return iqm(pooled), float(lo), float(hi)
+
+
+def spearman_ci(
+    x: np.ndarray, y: np.ndarray, rng: np.random.Generator, replicates: int, level: float
+) -> tuple[float, float, float]:
+    """``(rho, lo, hi)``: Spearman's rho of the pairs ``(x_i, y_i)`` and its percentile CI.
+
+    A replicate resamples the pairs; replicates where one side is constant are left out.
+
+    Raises:
+        ValueError: for fewer than three pairs or arrays of different lengths.
+
+    """
+    x, y = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    if len(x) != len(y) or len(x) < 3:
+        raise ValueError(f"spearman_ci needs >= 3 pairs of equal length, got {len(x)}, {len(y)}")
+    rho = float(spearmanr(x, y).statistic)
+    stats = []
+    for _ in range(replicates):
+        i = rng.integers(0, len(x), len(x))
+        if np.ptp(x[i]) > 0 and np.ptp(y[i]) > 0:
+            stats.append(float(spearmanr(x[i], y[i]).statistic))
+    alpha = (1 - level) / 2
+    lo, hi = np.quantile(stats, [alpha, 1 - alpha]) if stats else (np.nan, np.nan)
+    return rho, float(lo), float(hi)
