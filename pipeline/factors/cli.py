@@ -253,8 +253,10 @@ def stage_factor(
 
 def agents_of(s: FactorsSettings, factor: str) -> list[str]:
     """The agents a factor changes (budget4 and resolution: those with overrides)."""
-    if factor in ("budget4", "resolution"):
-        return [a for a in s.agents if a in getattr(s, factor)]
+    if factor == "budget4":
+        return [a for a in s.agents if a in s.budget4.overrides]
+    if factor == "resolution":
+        return [a for a in s.agents if a in s.resolution]
     return list(s.agents)
 
 
@@ -273,17 +275,17 @@ def oracle_waves(s: FactorsSettings, root: Path, agents: list[str]) -> list[list
 
 def budget_waves(s: FactorsSettings, root: Path, agents: list[str]) -> list[list[jobs.Job]]:
     """budget4: pi_M' retrained with the larger budget, then verified."""
-    study = same_root(s.study)
+    study, rules = same_root(s.study), list(s.budget4.rules)
     return [
         [
             j
             for a in agents
-            for j in jobs.retrain_jobs(s, study, root, a, s.seeds, s.rules, s.budget4[a])
+            for j in jobs.retrain_jobs(s, study, root, a, s.seeds, rules, s.budget4.overrides[a])
         ],
         [
             j
             for a in agents
-            for j in jobs.verify_jobs(s, (study, study, root), root, a, s.seeds, s.rules)
+            for j in jobs.verify_jobs(s, (study, study, root), root, a, s.seeds, rules)
         ],
     ]
 
@@ -403,7 +405,7 @@ RUNNERS: dict[str, Callable[[FactorsSettings, Thresholds, CalibrationSettings], 
     "calibrate": calibrate,
     "commit": commit,
     "oracle_rf": stage_factor("oracle_rf", lambda s: ["oracle"], oracle_waves),
-    "budget4": stage_factor("budget4", lambda s: list(s.rules), budget_waves),
+    "budget4": stage_factor("budget4", lambda s: list(s.budget4.rules), budget_waves),
     "resolution": stage_factor("resolution", lambda s: list(s.rules), resolution_waves),
     "return_to_go": stage_factor("return_to_go", lambda s: ["return_to_go"], return_to_go_waves),
     "distance": distance,

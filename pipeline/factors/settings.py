@@ -21,6 +21,14 @@ class Commit:
 
 
 @dataclass
+class Budget:
+    """``budget4``: the rules retrained with the larger budget, and each agent's overrides."""
+
+    rules: list[str]
+    overrides: dict[str, list[str]]
+
+
+@dataclass
 class Seeds:
     """``return_to_go``: the units' training seeds."""
 
@@ -53,7 +61,7 @@ class FactorsSettings:
     jobs: int
     stage_args: list[str]
     commit: Commit
-    budget4: dict[str, list[str]] = field(default_factory=dict)
+    budget4: Budget = field(default_factory=lambda: Budget([], {}))
     resolution: dict[str, list[str]] = field(default_factory=dict)
     return_to_go: Seeds = field(default_factory=lambda: Seeds([0, 1, 2]))
     distance: Distance = field(default_factory=lambda: Distance([], 1, 0))
