@@ -375,10 +375,18 @@ def test_check_rows_on_a_small_run():
     assert rows["stochastic", "paper"].all_agree < 1.0
 
 
+def test_return_to_go_keeps_the_optimal_policy_on_every_skill_state_of_both_families():
+    """Greedy pairs paid their worth, every other pair the lowest worth: exact, also stochastic."""
+    rows = {(r.family, r.rule): r for r in run_check(12, 3, trials=40, seed=0)}
+    for family in ("deterministic", "stochastic"):
+        assert rows[family, "return_to_go"].all_agree == 1.0
+        assert rows[family, "return_to_go"].max_q_error > 0  # the others are paid less
+
+
 def test_check_command_prints_one_table_row_per_family_and_rule(capsys):
     assert main(["check", "--states", "8", "--actions", "2", "--trials", "5", "--seed", "1"]) == 0
     table = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
-    assert len(table) == 5  # header + deterministic/stochastic x paper/exit_value
+    assert len(table) == 7  # header + deterministic/stochastic x paper/exit_value/return_to_go
 
 
 def test_bench_command_prints_its_timings(capsys):

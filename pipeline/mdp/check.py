@@ -14,7 +14,7 @@ import numpy as np
 
 from pipeline.mdp.finite import disjoint_union, q_values
 from pipeline.mdp.random_mdps import FAMILIES, random_skill_problem
-from pipeline.mdp.rules import RULES
+from pipeline.mdp.rules import CHECKED_RULES
 from pipeline.mdp.skill import greedy_agrees, skill_mdp
 
 
@@ -52,7 +52,7 @@ def run_check(
         tol: Value-iteration tolerance (Q error bound) for M and M'.
 
     Returns:
-        Rows in the order of ``FAMILIES`` x ``RULES``.
+        Rows in the order of ``FAMILIES`` x ``CHECKED_RULES``.
 
     """
     rng = np.random.default_rng(seed)
@@ -67,7 +67,7 @@ def run_check(
         sizes = np.array([p.skill.sum() for p in problems])
         trial_of = np.repeat(np.arange(trials), sizes)
         q = q_values(mdp, tol=tol)
-        for rule in RULES:
+        for rule in CHECKED_RULES:
             q_skill = q_values(skill_mdp(mdp, skill, q, rule), tol=tol)[:-1]
             agrees = greedy_agrees(q[skill], q_skill)
             per_trial = np.bincount(trial_of, weights=agrees, minlength=trials) / sizes

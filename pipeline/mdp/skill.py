@@ -11,6 +11,8 @@ is 0 except on an exit transition ``(s, a) -> tau``, where it is set by an
 * :data:`~pipeline.mdp.rules.EXIT_VALUE`: the probability-weighted mean over the outside
   successors ``s'`` of ``R(s, a, s') + gamma * V*_M(s')`` (``V*`` = 0 at terminal states):
   the continuation value of the exit, exact for stochastic transitions too.
+* :data:`~pipeline.mdp.rules.RETURN_TO_GO`: ``EXIT_VALUE``'s on the greedy pairs of ``q``
+  (within ``TIE_TOL`` of the maximum), the lowest such value of any exiting pair elsewhere.
 """
 
 import numpy as np
@@ -62,8 +64,9 @@ def skill_mdp(
 
     exit_prob = row_sum(p_out)
     v = np.where(mdp.terminal, 0.0, q.max(axis=1))
+    greedy = (q[inside] >= q[inside].max(axis=1, keepdims=True) - TIE_TOL).ravel()
     exit_reward = rule.expected(
-        q[inside].ravel(), p_out, r_rows[:, outside], v[outside], mdp.gamma, exit_prob
+        q[inside].ravel(), p_out, r_rows[:, outside], v[outside], mdp.gamma, exit_prob, greedy
     )
     exit_reward = np.where(exit_prob > 0, exit_reward, 0.0)
     return _assemble(mdp, p_in, exit_prob, exit_reward, mdp.terminal[inside])
