@@ -284,3 +284,38 @@ def test_metrics_and_plots_show_the_study(clone, first_repro, tmp_path):
     assert "<script src=" not in page  # the project's page: vega inline, works offline
     for plot in (*(f"learning_curves_{agent}" for agent in AGENTS), "agreement"):
         assert f"vegaEmbed('#{plot}'" in page
+
+
+def test_the_factors_run_on_top_of_the_study_and_judge_under_the_calibrated_margins(
+    clone, first_repro, tmp_path
+):
+    out, report = tmp_path / "factors", tmp_path / "reports"
+    command = [
+        sys.executable, "-m", "pipeline.factors", "factors=[commit,oracle_rf]",
+        f"study_dir={clone}/artifacts", f"out_dir={out}", f"report_dir={report}",
+        f"arenas={json.dumps(ARENAS)}", f"seeds={json.dumps(SEEDS)}", "agents=[qlearning]",
+        "experiment=smoke", "commit.hold=5",
+    ]  # fmt: skip
+    first = subprocess.run(command, capture_output=True, text=True, timeout=900, cwd=clone)
+    assert first.returncode == 0, first.stderr[-2000:]
+    summary = json.loads((report / "summary.json").read_text())
+    assert summary["factors"] == ["study", "commit", "oracle_rf"]
+    for factor, rule in (("study", "paper"), ("commit", "exit_value"), ("oracle_rf", "oracle")):
+        key = f"h2_ablation/{factor}/qlearning/{rule}"
+        assert summary[f"{key}/verdict"] in ("pass", "fail")
+        assert (
+            summary[f"{key}/d_success_lo"]
+            <= summary[f"{key}/d_success"]
+            <= summary[f"{key}/d_success_hi"]
+        )
+        assert summary[f"h2_ablation/{factor}/qlearning/floor/verdict"] in ("pass", "fail")
+    # hold 0 is the study's own composite: it replays the verify stage's returns exactly
+    assert summary["h2_ablation/commit/qlearning/paper/hold0_max_return_diff"] == 0.0
+    kinds = [k for k in summary if k.startswith("h2_ablation/commit/qlearning/paper/kinds_hold5/")]
+    assert sum(summary[k] for k in kinds) == len(ARENAS) * len(SEEDS) * 40  # every paired start
+    table = out / "oracle_rf/retrain/corridor-qlearning-near_obstacle/oracle-seed1/exit_table.npz"
+    assert table.is_file() and (report / "factors.png").stat().st_size > 0
+    assert "## commit" in (report / "factors.md").read_text()
+    again = subprocess.run(command, capture_output=True, text=True, timeout=900, cwd=clone)
+    assert again.returncode == 0 and "started" not in again.stderr  # every job was done
+    assert json.loads((report / "summary.json").read_text()) == summary
