@@ -23,12 +23,13 @@ commit:
   hold: 20
   window: 100
 # budget4: pi_M' retrained with four times the budget on M' (the schedules scale with it), for
-# the rule that fails most (exit_value: 48 core-minutes on its own; paper would double it)
+# the rule that fails most (exit_value), for the agents listed here: the tabular agent (27
+# core-minutes). The DQN's, 4x its 100,000 steps on M' (~30 core-minutes more):
+#   budget4.overrides.dqn=[agent.total_steps=400000,agent.select_every_steps=40000,agent.collector.epsilon_frames=200000]
 budget4:
   rules: [exit_value]
   overrides:
     qlearning: [agent.total_steps=4000000, agent.select_every_steps=400000]
-    dqn: [agent.total_steps=400000, agent.select_every_steps=40000, agent.collector.epsilon_frames=200000]
 # resolution: the tabular agent on a finer sensor discretisation (4x the states: 10 light
 # distances x 16 bearings x 2^9 ray patterns), the whole chain retrained: train, extract,
 # retrain, verify (its floor: the finer pi_M of the next seed)

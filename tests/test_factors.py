@@ -41,12 +41,13 @@ def test_the_new_rule_trains_and_extracts_only_the_seeds_the_study_lacks(tmp_pat
 def test_the_budget_and_resolution_factors_change_only_their_own_agents(tmp_path):
     s = settings(tmp_path)
     assert cli.agents_of(s, "resolution") == ["qlearning"]
-    assert cli.agents_of(s, "budget4") == ["qlearning", "dqn"]
+    assert cli.agents_of(s, "budget4") == ["qlearning"]
     waves = cli.resolution_waves(s, s.root("resolution"), ["qlearning"])
     assert [w[0].stage for w in waves] == ["train", "extract", "retrain", "verify"]
     assert all("agent.angle_bins=16" in j.args for w in waves for j in w)
-    retrain = cli.budget_waves(s, s.root("budget4"), ["dqn"])[0]
-    assert all("agent.total_steps=400000" in j.args for j in retrain)
+    retrain = cli.budget_waves(s, s.root("budget4"), ["qlearning"])[0]
+    assert all("agent.total_steps=4000000" in j.args for j in retrain)
+    assert {j.out_dir.name.split("-")[0] for j in retrain} == {"exit_value"}
 
 
 def test_a_done_job_is_not_run_again_and_a_failed_one_is_named(tmp_path):
