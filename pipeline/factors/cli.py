@@ -26,7 +26,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from pipeline.core.config import CONF_DIR, container
-from pipeline.core.io import atomic_path, save_figure, save_json
+from pipeline.core.io import atomic_path, save_figure, save_json, save_npz
 from pipeline.core.paths import retrain_dir, train_dir, verify_dir
 from pipeline.core.stats import spearman_ci
 from pipeline.factors import jobs
@@ -59,6 +59,34 @@ Outcome = tuple[dict[str, Any], str, list[dict[str, Any]]]
 def pool(s: FactorsSettings) -> ProcessPoolExecutor:
     """``jobs`` worker processes (spawned: each builds its own PyBullet world)."""
     return ProcessPoolExecutor(max_workers=s.jobs, mp_context=get_context("spawn"))
+
+
+#: One in-process measure: the function and its arguments.
+Task = tuple[Callable[..., dict[str, Any]], tuple[Any, ...]]
+
+
+def measure_all(s: FactorsSettings, factor: str, tasks: dict[tuple, Task]) -> dict[tuple, dict]:
+    """Run every measure not kept yet (``jobs`` at a time) and keep it; return them all.
+
+    Each result is kept as ``out_dir/<factor>/measures/<key>.npz``, so a second run (or one
+    after a failure) only judges again. Delete the directory to measure again.
+    """
+    kept = Path(s.out_dir) / factor / "measures"
+    path = {key: kept / ("-".join(map(str, key)) + ".npz") for key in tasks}
+    todo = [key for key in tasks if not path[key].is_file()]
+    if todo:
+        log.info("%s: %d measures to run (%d kept)", factor, len(todo), len(tasks) - len(todo))
+        with pool(s) as ex:
+            futures = {key: ex.submit(tasks[key][0], *tasks[key][1]) for key in todo}
+            for n, key in enumerate(todo, 1):
+                result = futures[key].result()
+                save_npz(
+                    path[key],
+                    {"key": list(map(str, key))},
+                    **{k: np.asarray(v) for k, v in result.items()},
+                )
+                log.info("%s: measured %s (%d/%d)", factor, key, n, len(todo))
+    return {key: arrays_of(path[key]) for key in tasks}
 
 
 def same_root(root: Path) -> jobs.Where:
@@ -106,24 +134,17 @@ def calibrate(s: FactorsSettings, th: Thresholds, calib: CalibrationSettings) ->
     jobs.run_waves(waves, s.jobs, Path(s.out_dir) / "logs")
     keys: dict[str, Any] = {}
     rows = []
-    with pool(s) as ex:
-        futures = {}
-        for agent in s.agents:
-            for arena in s.arenas:
-                starts = study_starts(verify_dir(arena, agent, s.skill, s.seeds[0], s.study))
-                for seed, floor in floor_pairs(list(calib.seeds)):
-                    args = [
-                        f"arena={arena}",
-                        f"agent={agent}",
-                        f"seed={seed}",
-                        f"experiment={s.experiment}",
-                    ]
-                    args.append(f"train_dir={train_dir(arena, agent, seed, s.extra_seeds)}")
-                    floor_dir = str(train_dir(arena, agent, floor, s.extra_seeds))
-                    futures[agent, arena, seed, floor] = ex.submit(
-                        floor_unit, args, floor_dir, floor, starts
-                    )
-        done = {k: f.result() for k, f in futures.items()}
+    tasks: dict[tuple, Task] = {}
+    for agent in s.agents:
+        for arena in s.arenas:
+            starts = study_starts(verify_dir(arena, agent, s.skill, s.seeds[0], s.study))
+            for seed, floor in floor_pairs(list(calib.seeds)):
+                args = [f"arena={arena}", f"agent={agent}", f"seed={seed}"]
+                args += [f"experiment={s.experiment}"]
+                args.append(f"train_dir={train_dir(arena, agent, seed, s.extra_seeds)}")
+                floor_dir = str(train_dir(arena, agent, floor, s.extra_seeds))
+                tasks[agent, arena, seed, floor] = (floor_unit, (args, floor_dir, floor, starts))
+    done = measure_all(s, "calibrate", tasks)
     for agent in s.agents:
         success = {
             a: np.stack([v["d_success"] for k, v in done.items() if k[:2] == (agent, a)])
@@ -164,18 +185,16 @@ def calibrate(s: FactorsSettings, th: Thresholds, calib: CalibrationSettings) ->
 def commit(s: FactorsSettings, th: Thresholds, calib: CalibrationSettings) -> Outcome:
     """The study's policies with a committed handover; every failure's kind."""
     hold, window = s.commit.hold, s.commit.window
-    with pool(s) as ex:
-        futures = {}
-        for agent in s.agents:
-            for arena in s.arenas:
-                for seed in s.seeds:
-                    job = study_job(s, arena, agent, seed, s.rules)
-                    starts = study_starts(job.out_dir)
-                    for policy in (*s.rules, FLOOR):
-                        futures[agent, policy, arena, seed] = ex.submit(
-                            commit_unit, list(job.args), policy, starts, hold, window
-                        )
-        done = {k: f.result() for k, f in futures.items()}
+    tasks: dict[tuple, Task] = {}
+    for agent in s.agents:
+        for arena in s.arenas:
+            for seed in s.seeds:
+                job = study_job(s, arena, agent, seed, s.rules)
+                starts = study_starts(job.out_dir)
+                for policy in (*s.rules, FLOOR):
+                    args = (list(job.args), policy, starts, hold, window)
+                    tasks[agent, policy, arena, seed] = (commit_unit, args)
+    done = measure_all(s, "commit", tasks)
     keys: dict[str, Any] = {}
     judged: Judged = {}
     kinds: dict[tuple[str, str, str, int], str] = {}
@@ -357,22 +376,20 @@ def distance(s: FactorsSettings, th: Thresholds, calib: CalibrationSettings) -> 
         for seed in s.seeds
         for rule in s.distance.rules
     ]
-    with pool(s) as ex:
-        futures = {
-            (g, r, a, seed): ex.submit(
-                distance_unit,
-                distance_args(s, a, g, seed, r),
-                r,
-                verify_dir(a, g, s.skill, seed, s.study),
-            )  # fmt: skip
-            for g, r, a, seed in units
-        }
-        done = {k: f.result() for k, f in futures.items()}
+    tasks: dict[tuple, Task] = {
+        (g, r, a, seed): (
+            distance_unit,
+            (distance_args(s, a, g, seed, r), r, verify_dir(a, g, s.skill, seed, s.study)),
+        )
+        for g, r, a, seed in units
+    }
+    done = measure_all(s, "distance", tasks)
     keys: dict[str, Any] = {}
     rows, rmse, loss = [], [], []
     for (agent, rule, arena, seed), m in done.items():
         verified = verify_dir(arena, agent, s.skill, seed, rule_root(s, rule)) / "verify.json"
         d = read_json(verified)[f"skill/{rule}/d_success"]
+        m = {"error": m["error"], "rmse": float(m["rmse"])}
         keys[f"h2_ablation/distance/{agent}/{rule}/{arena}/seed{seed}/rmse"] = m["rmse"]
         rows.append(
             {
