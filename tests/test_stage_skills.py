@@ -406,6 +406,26 @@ def test_dqn_verify_compares_networks_on_skill_observations(
     assert metrics["skill/observations"] > 0
 
 
+def test_the_dqns_oracle_r_prime_is_a_table_on_the_tabular_cells_and_verify_pays_it(
+    dqn_trained, dqn_extracted, dqn_retrained, tmp_path_factory, tmp_path
+):
+    out = tmp_path_factory.mktemp("retrain-dqn-oracle")
+    args = stage_args(extract_dir=dqn_extracted[0], out_dir=out)
+    cfg = config("retrain", *args, "rule=oracle", "tables.cap=2", *TINY_DQN, *TINY_EVAL)
+    assert retrain.run(cfg)["retrain/steps"] >= 2048
+    meta, table = load_npz(out / "exit_table.npz")
+    assert meta["agent"]["name"] == "dqn" and meta["cells"]["angle_bins"] == 8  # qlearning's
+    assert table["mean"].shape == (20480, 3) and table["count"].sum() > 0
+    verified = stage_args(
+        train_dir=dqn_trained, extract_dir=dqn_extracted[0], out_dir=tmp_path,
+        **{f"retrain_dirs.{rule}": d for rule, d in dqn_retrained[0].items()},
+    )  # fmt: skip
+    metrics = verify.run(
+        config("verify", *verified, f"+retrain_dirs.oracle={out}", "agent=dqn", *TINY_VERIFY)
+    )
+    assert 0 <= metrics["skill/oracle/composite_success"] <= 1
+
+
 def test_agents_do_not_mix(trained, dqn_trained, extracted, tmp_path):
     with pytest.raises(
         FileNotFoundError, match=r"q_net.pt not found: run the train stage with agent=dqn"
