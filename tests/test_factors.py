@@ -75,11 +75,18 @@ def test_a_done_job_is_not_run_again_and_a_failed_one_is_named(tmp_path):
     ],
 )
 def test_bad_settings_or_a_missing_study_are_one_line_before_any_work(tmp_path, args, message):
+    paths = [f"study_dir={tmp_path}/none", f"out_dir={tmp_path}/out", f"report_dir={tmp_path}/rep"]
+    with pytest.raises(SystemExit) as stopped:
+        cli.main([*paths, *args])
+    assert message in str(stopped.value.code) and "\n" not in str(stopped.value.code)
+    assert not Path(tmp_path, "out").exists() and not Path(tmp_path, "rep").exists()
+
+
+def test_the_command_line_refuses_in_one_line_too(tmp_path):
     done = subprocess.run(
-        [sys.executable, "-m", "pipeline.factors", f"study_dir={tmp_path}/none",
-         f"out_dir={tmp_path}/out", f"report_dir={tmp_path}/rep", *args],
-        capture_output=True, text=True, timeout=120,
+        [sys.executable, "-m", "pipeline.factors", "factors=[everything]"],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
     )  # fmt: skip
     last = done.stderr.strip().splitlines()[-1]
-    assert done.returncode != 0 and message in last and "Traceback" not in done.stderr
-    assert not Path(tmp_path, "out").exists() and not Path(tmp_path, "rep").exists()
+    assert done.returncode == 1 and last.startswith("error: unknown factor")
+    assert "Traceback" not in done.stderr and not any(tmp_path.iterdir())
