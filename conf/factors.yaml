@@ -41,7 +41,8 @@ return_to_go:
   seeds: [0, 1, 2, 3, 4]
 # distance: per unit and rule, the RMSE of R' paid - Q^{pi_M}(exit pose, exit action) over
 # the exits pi_M' takes from pi_M's skill visits; its Spearman with the unit's success loss
+# (oracle and return_to_go: their factors' pi_M', so run those factors first)
 distance:
-  rules: [paper, exit_value, return_to_go]
+  rules: [paper, exit_value, oracle, return_to_go]
   replicates: 2000
   seed: 0

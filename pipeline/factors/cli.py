@@ -354,9 +354,13 @@ def return_to_go_waves(s: FactorsSettings, root: Path, agents: list[str]) -> lis
     ]
 
 
+#: The factor whose retrain stage trained a table rule's pi_M' on the study's seeds.
+TABLE_FACTOR = {"return_to_go": "return_to_go", "oracle": "oracle_rf"}
+
+
 def rule_root(s: FactorsSettings, rule: str) -> Path:
-    """Where a rule's pi_M' of the study's seeds were trained: the study, or return_to_go's."""
-    return s.root("return_to_go") if rule == "return_to_go" else s.study
+    """Where a rule's pi_M' of the study's seeds were trained: the study, or its factor's."""
+    return s.root(TABLE_FACTOR[rule]) if rule in TABLE_FACTOR else s.study
 
 
 def distance_args(s: FactorsSettings, arena: str, agent: str, seed: int, rule: str) -> list[str]:
