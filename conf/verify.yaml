@@ -44,15 +44,20 @@ verdict:
   a1_margin: -0.03           # (b) IQM of a1 - a1(floor): 95 % lower bound >= this
   a1_min: 0.90               # (b) and a1 >= this in every arena
   t5_margin: 0.01            # (c) t5 <= t5(floor) + this in every arena
-  margins:                   # (d) per agent, calibrated on the floor of calibration seeds
+  # (d) per agent, calibrated on the floor of the calibration seeds below (docs/skills.md,
+  # "Calibrated margins"): the 95 % quantile over 200 resampled 3-seed studies of the floor's
+  # largest |90 % CI end| (success, return) and of its worst unit's loss. Derived 2026-12-18
+  # by python -m pipeline.factors factors=[calibrate] from 18 floor units per agent
+  # (tabular: 0.0927, 0.820, 0.275; DQN: 0.0299, 0.862, 0.086), rounded up
+  margins:
     qlearning:
-      success_margin: 0.03   # 90 % CI of the pooled paired success difference within +-this
-      return_margin: 1.0     # ... and of the discounted return within +-this
-      unit_loss: 0.10        # no unit loses more success than this
+      success_margin: 0.093  # 90 % CI of the pooled paired success difference within +-this
+      return_margin: 0.82    # ... and of the discounted return within +-this
+      unit_loss: 0.275       # no unit loses more success than this
     dqn:
       success_margin: 0.03
-      return_margin: 1.0
-      unit_loss: 0.10
+      return_margin: 0.87
+      unit_loss: 0.086
   replicates: 2000           # bootstrap replicates
   seed: 0                    # bootstrap RNG
 
