@@ -4,7 +4,7 @@
 # stage run (python -m pipeline.stages.<stage>) into out_dir; the verdicts go to report_dir.
 study_dir: artifacts          # the study's artefacts (dvc repro): train, extract, retrain, verify
 out_dir: artifacts/factors    # <out_dir>/<factor>/<stage>/...: the same layout as the study's
-report_dir: reports/factors   # summary.json, factors.md, factors.png
+report_dir: artifacts/factors/report   # summary.json, factors.md, factors.png (reports/ is the report stage's DVC out)
 factors: [calibrate, commit, oracle_rf, budget4, resolution, return_to_go, distance]
 arenas: [obstacles, wall_hole, corridor]
 agents: [qlearning, dqn]
