@@ -35,7 +35,7 @@ def test_the_new_rule_trains_and_extracts_only_the_seeds_the_study_lacks(tmp_pat
     assert args["seed0"]["train_dir"].startswith(f"{tmp_path}/study/")  # the study's pi_M
     assert args["seed4"]["reference_seed"] == "0" and args["seed2"]["reference_seed"] == "3"
     assert args["seed3"]["reference_train_dir"].startswith(str(s.extra_seeds))
-    assert "return_to_go:" in args["seed1"]["retrain_dirs"]
+    assert "return_to_go:" in args["seed1"]["+retrain_dirs"]  # the only rule (~retrain_dirs)
 
 
 def test_the_budget_and_resolution_factors_change_only_their_own_agents(tmp_path):

@@ -367,8 +367,8 @@ def distance_args(s: FactorsSettings, arena: str, agent: str, seed: int, rule: s
     """The unit's verify configuration with ``rule``'s pi_M' as its only retrain dir."""
     job = study_job(s, arena, agent, seed, s.rules)
     where = retrain_dir(arena, agent, s.skill, rule, seed, rule_root(s, rule))
-    args = [a for a in job.args if not a.startswith("retrain_dirs=")]
-    return [*args, f"retrain_dirs={{{rule}: '{where}'}}"]
+    args = [a for a in job.args if "retrain_dirs" not in a]
+    return [*args, "~retrain_dirs", f"+retrain_dirs={{{rule}: '{where}'}}"]
 
 
 def distance(s: FactorsSettings, th: Thresholds, calib: CalibrationSettings) -> Outcome:

@@ -159,7 +159,8 @@ def verify_jobs(
                 f"skill={s.skill}",
                 f"train_dir={paths.train_dir(a, agent, seed, trained(seed))}",
                 f"extract_dir={paths.extract_dir(a, agent, s.skill, seed, extracted(seed))}",
-                f"retrain_dirs={{{dirs}}}",
+                "~retrain_dirs",  # replaced, not merged into the default rules
+                f"+retrain_dirs={{{dirs}}}",
                 f"reference_train_dir={paths.train_dir(a, agent, floor, trained(floor))}",
                 f"reference_seed={floor}",
                 *extra,
