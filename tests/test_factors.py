@@ -31,7 +31,8 @@ def test_the_new_rule_trains_and_extracts_only_the_seeds_the_study_lacks(tmp_pat
     assert all(str(j.out_dir).startswith(str(s.extra_seeds)) for j in train)
     assert [j.out_dir.name for j in extract] == ["seed3", "seed4"]
     assert [j.out_dir.name for j in retrain] == [f"return_to_go-seed{k}" for k in range(5)]
-    args = {j.out_dir.name: dict(a.split("=", 1) for a in j.args) for j in verify}
+    args = {j.out_dir.name: dict(a.split("=", 1) for a in j.args if "=" in a) for j in verify}
+    assert all("~retrain_dirs" in j.args for j in verify)  # the study's rules are not merged in
     assert args["seed0"]["train_dir"].startswith(f"{tmp_path}/study/")  # the study's pi_M
     assert args["seed4"]["reference_seed"] == "0" and args["seed2"]["reference_seed"] == "3"
     assert args["seed3"]["reference_train_dir"].startswith(str(s.extra_seeds))
