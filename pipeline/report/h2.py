@@ -194,10 +194,25 @@ def _replication(
         bad = [r for r in rows if r["t5"] > r["t5 floor"] + th.t5_margin]
     elif criterion == "d":
         bad = [r for r in rows if r["d success"] < -margins.success_margin]
+        where = ", ".join(f"{r['arena']} seed {r['seed']}" for r in bad) or "no single unit"
+        parts = equivalence_parts(v, margins)
+        return f"{parts}; {len(bad)} of {len(rows)} units fail it on their own ({where})"
     else:
         return f"lowest exact agreement {fmt(v.pooled['exact_min'])}"
     where = ", ".join(f"{r['arena']} seed {r['seed']}" for r in bad) or "no single unit"
     return f"{len(bad)} of {len(rows)} units fail it on their own ({where})"
+
+
+def equivalence_parts(v: Verdict, margins: Margins) -> str:
+    """Which parts of (d) fail: the success CI, the return CI, the worst unit."""
+    p, parts = v.pooled, []
+    for name, margin in (("success", margins.success_margin), ("return", margins.return_margin)):
+        lo, hi = p[f"d_{name}_lo"], p[f"d_{name}_hi"]
+        if lo < -margin or hi > margin:
+            parts.append(f"the {name} CI [{lo:.3f}, {hi:.3f}] is not within +-{margin}")
+    if p["worst_unit_d_success"] < -margins.unit_loss:
+        parts.append(f"a unit loses {-p['worst_unit_d_success']:.3f} > {margins.unit_loss}")
+    return "; ".join(parts) or "within every margin"
 
 
 def h2_by_arena(verified: Verified) -> dict[str, list[Mapping[str, np.ndarray]]]:
