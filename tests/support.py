@@ -1,5 +1,6 @@
 """Helpers shared by the tests (``tests/`` is on ``sys.path``: ``pythonpath`` in pyproject)."""
 
+import atexit
 import base64
 import json
 import os
@@ -98,6 +99,49 @@ def run_module(
         timeout=timeout,
         env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
     )
+
+
+_FORK_SERVERS: dict[str, subprocess.Popen] = {}
+
+
+def run_forked(
+    module: str, *args: str, cwd: Path, env: dict[str, str] | None = None, timeout: float = 300
+) -> subprocess.CompletedProcess:
+    """:func:`run_module`'s result, from a fork of a process that has imported ``module``'s code.
+
+    The child runs ``module`` as ``python -m`` does, in ``cwd``, with ``env`` (default: this
+    environment and this checkout on ``PYTHONPATH``), its stdin ``/dev/null``; the result is
+    its exit status and all it wrote (tests/fork_server.py). It saves the seconds a fresh
+    Python spends importing a stage, so many command lines that stop before any work take
+    one start-up. One server per ``module``, started on first use, ended with this process.
+    """
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])} | (env or {})
+    server = _FORK_SERVERS.get(module)
+    if server is None or server.poll() is not None:
+        server = _FORK_SERVERS[module] = subprocess.Popen(
+            [sys.executable, str(Path(__file__).with_name("fork_server.py")), module],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+    request = {"args": list(args), "cwd": str(cwd), "env": env, "timeout": timeout}
+    server.stdin.write(json.dumps(request) + "\n")
+    server.stdin.flush()
+    line = server.stdout.readline()
+    assert line, f"the fork server of {module} ended (exit status {server.wait()})"
+    done = json.loads(line)
+    command = [sys.executable, "-m", module, *args]
+    if done["timed_out"]:
+        raise subprocess.TimeoutExpired(command, timeout, done["stdout"], done["stderr"])
+    return subprocess.CompletedProcess(command, done["returncode"], done["stdout"], done["stderr"])
+
+
+@atexit.register
+def _stop_fork_servers() -> None:
+    for server in _FORK_SERVERS.values():
+        server.stdin.close()  # the server's stdin ends: it exits
+        server.wait(timeout=30)
 
 
 def config_group(group: str, option: str) -> dict:

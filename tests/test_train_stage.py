@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import TINY_DQN, check_train_outputs, compose_config, run_module
+from support import TINY_DQN, check_train_outputs, compose_config, run_forked, run_module
 
 from pipeline.core.io import load_npz
 from pipeline.core.staging import STAGE_RECORD
@@ -52,7 +52,17 @@ def test_same_seed_same_numbers(tmp_path):
 
 
 def cli(*args, cwd):
+    """The train stage's command line in a fresh process."""
     return run_module("pipeline.stages.train", *args, cwd=cwd)
+
+
+def forked_cli(*args, cwd):
+    """The same command line in a fork of a process that has imported the stage's code.
+
+    It behaves as :func:`cli` (support.run_forked) without the seconds a fresh Python spends
+    on imports: the refusals below use it.
+    """
+    return run_forked("pipeline.stages.train", *args, cwd=cwd)
 
 
 def test_cli_trains_and_writes_out_dir(tmp_path):
@@ -86,7 +96,7 @@ def test_cli_a_refused_config_leaves_a_finished_out_dir_as_it_was(tmp_path):
     assert cli(f"out_dir={out}", *TINY, cwd=tmp_path).returncode == 0
     before = files(out)
     assert ".hydra/overrides.yaml" in before and "train.log" in before
-    proc = cli(f"out_dir={out}", *TINY, "agent.gamma=1.5", cwd=tmp_path)
+    proc = forked_cli(f"out_dir={out}", *TINY, "agent.gamma=1.5", cwd=tmp_path)
     assert proc.returncode != 0 and "agent.gamma must be in [0, 1)" in proc.stderr
     assert files(out) == before  # not even Hydra's record of the refused config
     assert [p.name for p in tmp_path.iterdir()] == ["run"]
@@ -96,7 +106,7 @@ def test_cli_refuses_an_out_dir_that_no_stage_wrote(tmp_path):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "notes.txt").write_text("keep me")
-    proc = cli(f"out_dir={out}", *TINY, cwd=tmp_path)
+    proc = forked_cli(f"out_dir={out}", *TINY, cwd=tmp_path)
     assert proc.returncode != 0 and "holds files that no stage wrote" in proc.stderr
     assert files(out) == {"notes.txt": b"keep me"}
     assert "training obstacles" not in proc.stderr  # refused before any work
@@ -112,7 +122,7 @@ def test_cli_refuses_a_checkpoint_dir_that_no_stage_made_and_keeps_it(tmp_path):
     out, mine = tmp_path / "results", tmp_path / "results.checkpoint"
     mine.mkdir()
     (mine / "n.txt").write_text("keep\n")
-    proc = cli(f"out_dir={out}", *TINY, cwd=tmp_path)
+    proc = forked_cli(f"out_dir={out}", *TINY, cwd=tmp_path)
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
     assert last_line(proc) == (
         f"error: {mine} holds files that no stage wrote: remove it or choose another out_dir"
@@ -125,7 +135,7 @@ def test_cli_refuses_a_checkpoint_dir_that_no_stage_made_and_keeps_it(tmp_path):
 @pytest.mark.parametrize("out_dir", ["", "/", ".", ".."])
 def test_cli_an_out_dir_that_names_no_directory_is_one_line(tmp_path, out_dir):
     (tmp_path / "keep.txt").write_text("keep")
-    proc = cli(f"out_dir={out_dir}", *TINY, cwd=tmp_path)
+    proc = forked_cli(f"out_dir={out_dir}", *TINY, cwd=tmp_path)
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
     assert last_line(proc) == (
         f"error: out_dir {out_dir!r} must name a directory of its own: "
@@ -154,7 +164,7 @@ def read_only(tmp_path):
 
 
 def test_cli_an_out_dir_whose_parent_is_read_only_is_one_line_before_any_work(tmp_path, read_only):
-    proc = cli(f"out_dir={read_only}/run", *TINY, cwd=tmp_path)
+    proc = forked_cli(f"out_dir={read_only}/run", *TINY, cwd=tmp_path)
     assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert last_line(proc) == (
         f"error: out_dir {read_only}/run: {read_only} is not writable: choose another out_dir "
@@ -181,7 +191,7 @@ def test_cli_a_second_run_into_an_out_dir_being_written_is_refused(tmp_path):
         while not lock.is_file():  # the first run has started writing
             assert first.poll() is None and time.monotonic() < deadline, first.stderr.read()
             time.sleep(0.1)
-        second = cli(f"out_dir={out}", "seed=2", *TINY, cwd=tmp_path)
+        second = forked_cli(f"out_dir={out}", "seed=2", *TINY, cwd=tmp_path)
         assert first.poll() is None, "the first run ended before the second: raise its budget"
         _, err = first.communicate(timeout=300)
     finally:
@@ -202,14 +212,14 @@ def test_cli_a_second_run_into_an_out_dir_being_written_is_refused(tmp_path):
 
 
 def test_cli_unknown_arena_lists_the_known_ones(tmp_path):
-    proc = cli("arena=maze", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    proc = forked_cli("arena=maze", f"out_dir={tmp_path}/x", cwd=tmp_path)
     assert proc.returncode != 0
     assert "arena/maze" in proc.stderr and "corridor" in proc.stderr and "wall_hole" in proc.stderr
     assert not (tmp_path / "x").exists()
 
 
 def test_cli_bad_parameter_fails_before_training(tmp_path):
-    proc = cli("agent.gamma=1.5", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    proc = forked_cli("agent.gamma=1.5", f"out_dir={tmp_path}/x", cwd=tmp_path)
     assert proc.returncode != 0
     assert "agent.gamma must be in [0, 1)" in proc.stderr
     assert not (tmp_path / "x" / "metrics.json").exists()
@@ -217,7 +227,7 @@ def test_cli_bad_parameter_fails_before_training(tmp_path):
 
 
 def test_cli_invalid_layout_is_refused_with_one_line(tmp_path):
-    proc = cli("arena.light=[9.0,9.0]", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    proc = forked_cli("arena.light=[9.0,9.0]", f"out_dir={tmp_path}/x", cwd=tmp_path)
     assert proc.returncode != 0
     assert "error: arena obstacles: light (9.0, 9.0) lies outside the boundary" in proc.stderr
 
@@ -291,7 +301,7 @@ def user_arena(tmp_path, name, text):
 
 def test_cli_malformed_yaml_is_one_line_naming_the_file_and_line(tmp_path):
     searchpath = user_arena(tmp_path, "broken", "name: broken\nboundary: [0, 0, 4\nlight: [1, 1]\n")
-    proc = cli(searchpath, "arena=broken", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    proc = forked_cli(searchpath, "arena=broken", f"out_dir={tmp_path}/x", cwd=tmp_path)
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
     path = tmp_path / "conf" / "arena" / "broken.yaml"
     assert proc.stderr.strip().endswith(
@@ -304,7 +314,7 @@ def test_cli_malformed_yaml_is_one_line_naming_the_file_and_line(tmp_path):
 def test_cli_arena_without_a_light_names_the_key(tmp_path):
     text = (REPO / "conf/arena/open.yaml").read_text().replace("name: open", "name: dark")
     dark = "\n".join(line for line in text.splitlines() if not line.startswith("light:"))
-    proc = cli(
+    proc = forked_cli(
         user_arena(tmp_path, "dark", dark), "arena=dark", f"out_dir={tmp_path}/x", cwd=tmp_path
     )
     assert proc.returncode == 1
@@ -314,6 +324,6 @@ def test_cli_arena_without_a_light_names_the_key(tmp_path):
 
 
 def test_cli_help_offers_the_agents_and_not_their_schemas(tmp_path):
-    proc = cli("--help", cwd=tmp_path)
+    proc = forked_cli("--help", cwd=tmp_path)
     assert proc.returncode == 0
     assert "agent: dqn, qlearning\n" in proc.stdout and "_schema" not in proc.stdout
