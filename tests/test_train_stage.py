@@ -2,6 +2,7 @@
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -144,6 +145,11 @@ def test_cli_an_out_dir_that_names_no_directory_is_one_line(tmp_path, out_dir):
     assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
 
 
+#: A budget that keeps a run writing its out_dir for a few seconds: time to stop it (SIGSTOP)
+#: while it holds the lock.
+WRITING_STEPS = 40000
+
+
 @pytest.fixture
 def read_only(tmp_path):
     """A directory nobody may create files in: mode 0555, or for root (whom modes do not
@@ -176,10 +182,11 @@ def test_cli_an_out_dir_whose_parent_is_read_only_is_one_line_before_any_work(tm
 @pytest.mark.slow
 def test_cli_a_second_run_into_an_out_dir_being_written_is_refused(tmp_path):
     out, lock = tmp_path / "run", tmp_path / "run.stage-lock"
-    longer = [a for a in TINY if not a.startswith(("agent.total_steps", "arena.copies"))]
+    budget = [a for a in TINY if not a.startswith("agent.total_steps")] + [
+        f"agent.total_steps={WRITING_STEPS}"
+    ]
     first = subprocess.Popen(
-        [sys.executable, "-m", "pipeline.stages.train", f"out_dir={out}", "seed=1", *longer]
-        + ["agent.total_steps=120000", "arena.copies=64"],
+        [sys.executable, "-m", "pipeline.stages.train", f"out_dir={out}", "seed=1", *budget],
         cwd=tmp_path,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
@@ -190,9 +197,14 @@ def test_cli_a_second_run_into_an_out_dir_being_written_is_refused(tmp_path):
         deadline = time.monotonic() + 120
         while not lock.is_file():  # the first run has started writing
             assert first.poll() is None and time.monotonic() < deadline, first.stderr.read()
-            time.sleep(0.1)
-        second = forked_cli(f"out_dir={out}", "seed=2", *TINY, cwd=tmp_path)
-        assert first.poll() is None, "the first run ended before the second: raise its budget"
+            time.sleep(0.02)
+        first.send_signal(signal.SIGSTOP)  # it holds out_dir until it goes on
+        try:
+            assert lock.is_file(), "the first run ended before it was stopped: raise its budget"
+            second = forked_cli(f"out_dir={out}", "seed=2", *TINY, cwd=tmp_path)
+            assert first.poll() is None
+        finally:
+            first.send_signal(signal.SIGCONT)
         _, err = first.communicate(timeout=300)
     finally:
         if first.poll() is None:
@@ -206,7 +218,7 @@ def test_cli_a_second_run_into_an_out_dir_being_written_is_refused(tmp_path):
     )
     assert "training obstacles" not in second.stderr  # refused before any work
     assert first.returncode == 0, err
-    assert json.loads((out / "metrics.json").read_text())["train/steps"] == 120000
+    assert json.loads((out / "metrics.json").read_text())["train/steps"] == WRITING_STEPS
     assert "seed=1" in (out / ".hydra" / "overrides.yaml").read_text()  # the first's result
     assert [p.name for p in tmp_path.iterdir()] == ["run"]  # the lock released
 
