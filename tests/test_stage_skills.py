@@ -2,13 +2,11 @@
 
 import json
 import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from omegaconf import open_dict
-from support import TINY_DQN, compose_config
+from support import TINY_DQN, compose_config, run_forked
 
 from pipeline.core.io import load_npz
 from pipeline.stages import extract, retrain, train, verify
@@ -240,13 +238,11 @@ def test_retrain_refuses_an_extract_of_another_skill(extracted, tmp_path):
 
 
 def cli(stage, *args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", f"pipeline.stages.{stage}", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    """``python -m pipeline.stages.<stage> <args>``, forked from a process that imported it.
+
+    (support.run_forked: the same process, without a fresh Python's seconds of imports.)
+    """
+    return run_forked(f"pipeline.stages.{stage}", *args, cwd=cwd, timeout=120)
 
 
 def test_cli_missing_input_is_one_line_before_any_work(tmp_path):
