@@ -12,7 +12,7 @@ import pytest
 import torch
 from support import TINY_DQN, check_train_outputs, compose_config
 from tensordict import TensorDict
-from test_train_stage import cli
+from test_train_stage import forked_cli
 from torchrl.envs.utils import check_env_specs
 
 from pipeline.agents.dqn.model import NStep, load_dqn_policy
@@ -197,7 +197,7 @@ def test_unknown_key_is_refused_by_the_schema():
 
 
 def test_cli_refuses_a_bad_value_with_one_line(tmp_path):
-    proc = cli("agent=dqn", "agent.total_steps=-5", f"out_dir={tmp_path}/x", cwd=tmp_path)
+    proc = forked_cli("agent=dqn", "agent.total_steps=-5", f"out_dir={tmp_path}/x", cwd=tmp_path)
     assert proc.returncode != 0
     assert "error: agent.total_steps must be >= 1, got -5" in proc.stderr
     assert "training" not in proc.stderr and not (tmp_path / "x" / "q_net.pt").exists()

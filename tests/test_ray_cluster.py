@@ -6,7 +6,7 @@ import sys
 import pytest
 import ray
 from ray.cluster_utils import Cluster
-from support import config_group
+from support import config_group, run_forked
 
 from pipeline.agents.tabular import QLearningConfig, TableSelector, learn
 from pipeline.agents.tabular.ray_source import RaySource
@@ -78,17 +78,12 @@ def test_train_stage_joins_an_existing_cluster_by_address(cluster, tmp_path):
 
 
 def test_an_unreachable_cluster_is_refused_quickly(tmp_path):
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pipeline.stages.train",
-            "parallel=ray",
-            "parallel.address=127.0.0.1:1",
-            f"out_dir={tmp_path}/x",
-        ],
-        capture_output=True,
-        text=True,
+    proc = run_forked(  # python -m pipeline.stages.train, in a fork (see support.run_forked)
+        "pipeline.stages.train",
+        "parallel=ray",
+        "parallel.address=127.0.0.1:1",
+        f"out_dir={tmp_path}/x",
+        cwd=tmp_path,
         timeout=60,
     )
     assert proc.returncode != 0

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 from omegaconf import OmegaConf
-from support import compose_config, free_port, mlflow_servers
+from support import compose_config, free_port, mlflow_servers, run_forked
 
 from pipeline.core.config import load_group
 from pipeline.tracking import (
@@ -261,19 +261,13 @@ def test_a_stage_starts_its_tracker_first_thing_unless_it_cannot_track(args, pre
 
 def test_a_stage_that_stops_before_its_run_leaves_its_spare_tracker_unused(tmp_path):
     db = tmp_path / "m.db"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pipeline.stages.train",
-            "arena=no_such_arena",
-            f"tracking.uri=sqlite:///{db}",
-            f"out_dir={tmp_path / 'out'}",
-        ],
+    done = run_forked(  # python -m pipeline.stages.train, in a fork (see support.run_forked)
+        "pipeline.stages.train",
+        "arena=no_such_arena",
+        f"tracking.uri=sqlite:///{db}",
+        f"out_dir={tmp_path / 'out'}",
         cwd=tmp_path,
         env=subprocess_env(),
-        capture_output=True,
-        text=True,
         timeout=120,  # the spare tracker shares the stage's stderr: it has ended too
     )
     assert done.returncode == 1 and "Could not find 'arena/no_such_arena'" in done.stderr
