@@ -57,6 +57,18 @@ def clone(tmp_path_factory) -> Path:
     study.update(experiment="smoke", arenas=ARENAS, agents=AGENTS, skill_agents=AGENTS)
     study.update(seeds=SEEDS, units=[{"seed": 0, "floor": 1}, {"seed": 1, "floor": 0}])
     (dest / "conf/study.yaml").write_text(yaml.safe_dump(study))
+    # smaller still than the smoke budget (these tests count stages, runs, files and keys,
+    # whatever is learned): a tenth of extract's rollouts, a tenth of the selection episodes
+    extract = (dest / "conf/extract.yaml").read_text()
+    assert "\n  episodes: 1000 " in extract
+    (dest / "conf/extract.yaml").write_text(
+        extract.replace("\n  episodes: 1000 ", "\n  episodes: 100 ")
+    )
+    smoke = yaml.safe_load((dest / "conf/experiment/smoke.yaml").read_text())
+    smoke["agent"]["select_episodes"] = 10
+    (dest / "conf/experiment/smoke.yaml").write_text(
+        "# @package _global_\n" + yaml.safe_dump(smoke)
+    )
     sh(dest, "git", "init", "-q")
     sh(dest, "git", "add", "-A")
     sh(dest, "git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "smoke study")
