@@ -8,13 +8,14 @@ and its artefacts tab lists ``trajectories.png``. With ``URF_SCREENSHOTS=docs/fi
 the test also saves the screenshots that docs/tracking.md shows.
 """
 
+import json
 import os
 import shutil
-import subprocess
+import time
 from pathlib import Path
 
 import pytest
-from support import compose_config, mlflow_servers
+from support import Chromium, compose_config, mlflow_servers
 
 from pipeline.stages.train import run as train
 
@@ -28,23 +29,27 @@ pytestmark = [
 ]
 
 
-def browse(url: str, *action: str) -> str:
-    """Chromium's output for ``url`` after its scripts ran (a fresh profile each time)."""
+def page(url: str, ready: str, profile: Path, shot: str | None = None) -> str:
+    """The DOM of ``url`` in a fresh headless Chromium, once ``ready`` is in it and it settled.
+
+    (The page never showing ``ready`` fails the test; settled: the DOM the same twice, half a
+    second apart, or 10 s gone by.) With ``URF_SCREENSHOTS`` set, it also saves the
+    screenshot ``shot``.png.
+    """
     assert CHROMIUM, "chromium is not installed (.ci/run installs it)"
-    proc = subprocess.run(
-        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,900",
-         "--virtual-time-budget=20000", *action, url],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
-    return proc.stdout
-
-
-def page(url: str, shot: str | None = None) -> str:
-    """The DOM of ``url``; with ``URF_SCREENSHOTS`` set, also its screenshot ``shot``.png."""
-    folder = os.environ.get("URF_SCREENSHOTS")
-    if shot and folder:
-        browse(url, f"--screenshot={Path(folder).resolve() / f'{shot}.png'}")
-    return browse(url, "--dump-dom")
+    browser = Chromium(CHROMIUM, profile)
+    try:
+        browser.goto(url)
+        browser.wait_for(f"document.documentElement?.outerHTML.includes({json.dumps(ready)})")
+        dom, deadline = None, time.monotonic() + 10
+        while (now := browser.dom()) != dom and time.monotonic() < deadline:
+            dom = now
+            time.sleep(0.5)
+        if shot and (folder := os.environ.get("URF_SCREENSHOTS")):
+            browser.screenshot(Path(folder).resolve() / f"{shot}.png")
+        return now
+    finally:
+        browser.close()
 
 
 def test_the_documented_url_opens_the_runs_table_and_a_run_shows_its_headline(tmp_path):
@@ -69,12 +74,18 @@ def test_the_documented_url_opens_the_runs_table_and_a_run_shows_its_headline(tm
     with mlflow_servers(tmp_path, ()) as (port,):
         base = f"http://127.0.0.1:{port}/#/experiments/{exp_id}"
         ml = "?workflowType=machine_learning"
-        landing = page(base)
-        runs = page(f"{base}{ml}", "mlflow_runs_table")
-        one = page(f"{base}/runs/{run.info.run_id}{ml}", "mlflow_run_page")
-        files = page(f"{base}/runs/{run.info.run_id}/artifacts{ml}")
-    assert "Send your first trace" in landing  # MLflow 3's default: why the docs' URL
+        profiles = (tmp_path / f"profile{i}" for i in range(4))
+        first_trace = "Send your first trace"
+        landing = page(base, first_trace, next(profiles))  # MLflow 3's default: why the docs' URL
+        runs = page(f"{base}{ml}", run.info.run_name, next(profiles), "mlflow_runs_table")
+        one = page(
+            f"{base}/runs/{run.info.run_id}{ml}", headline, next(profiles), "mlflow_run_page"
+        )
+        files = page(
+            f"{base}/runs/{run.info.run_id}/artifacts{ml}", "trajectories.png", next(profiles)
+        )
+    assert first_trace in landing
     assert run.info.run_name.startswith("train-") and run.info.run_name in runs
-    assert "Send your first trace" not in runs
+    assert first_trace not in runs
     assert headline.startswith("success ") and headline in one
     assert "trajectories.png" in files and "learning_curve.png" in files
