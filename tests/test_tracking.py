@@ -532,17 +532,22 @@ def test_check_tracking_accepts_sqlite_and_off(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.fixture
-def server(tmp_path, template_db):
-    """A real ``mlflow server`` on a free port (the template database); stopped afterwards."""
-    shutil.copy(template_db, tmp_path / "server0.db")
-    with mlflow_servers(tmp_path, ()) as (port,):
-        yield f"http://127.0.0.1:{port}", tmp_path
+@pytest.fixture(scope="module")
+def server(tmp_path_factory, template_db):
+    """A real ``mlflow server`` on a free port (the template database), for this module's tests.
+
+    Yields its URI and its directory (``server0.log``, ``artifacts0/``); stopped afterwards.
+    """
+    root = tmp_path_factory.mktemp("server")
+    shutil.copy(template_db, root / "server0.db")
+    with mlflow_servers(root, ()) as (port,):
+        yield f"http://127.0.0.1:{port}", root
 
 
 @pytest.mark.slow
 def test_real_server(server, out_dir):
     uri, root = server
+    logged_before = len((root / "server0.log").read_text())  # the server serves other tests too
     tracking = local(uri, "server-exp")
     check_tracking(tracking)
     cfg = {"arena": {"name": "open"}, "agent": {"name": "qlearning"}, "seed": 0}
@@ -557,9 +562,9 @@ def test_real_server(server, out_dir):
     names = {a.path for a in c.list_artifacts(tracker.run_id)}
     assert {"q_table.npz", "metrics.json", ".hydra", CONFIG_ARTIFACT} <= names
     # the 1400 history points and 4 final metrics went in batches, not one request each
-    access = (root / "server0.log").read_text()
+    access = (root / "server0.log").read_text()[logged_before:]
     assert 2 <= access.count("POST /api/2.0/mlflow/runs/log-batch") <= 5
-    stored = list((root / "artifacts0").rglob("q_table.npz"))
+    stored = [p for p in (root / "artifacts0").rglob("q_table.npz") if tracker.run_id in p.parts]
     assert len(stored) == 1 and stored[0].read_bytes() == (out_dir / "q_table.npz").read_bytes()
 
 
