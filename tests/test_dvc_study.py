@@ -7,11 +7,12 @@ import re
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
 import yaml
-from support import Chromium, mlflow_servers
+from support import Chromium, mlflow_servers, stop
 
 from pipeline.core.config import CONF_DIR
 from pipeline.mdp.rules import RULE_NAMES as RULES
@@ -24,8 +25,8 @@ SKILL_STAGES = ("extract", "retrain", "verify")
 pytestmark = pytest.mark.slow
 
 
-def sh(cwd: Path, *args: str) -> str:
-    """Run a command in ``cwd`` with this interpreter's tools first on PATH; its stdout.
+def environment() -> dict[str, str]:
+    """This interpreter's tools first on PATH, and bytecode on.
 
     Python writes its bytecode (``__pycache__/``) as on a user's machine, whatever this
     machine's ``PYTHONDONTWRITEBYTECODE``.
@@ -33,7 +34,12 @@ def sh(cwd: Path, *args: str) -> str:
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     env.pop("MLFLOW_TRACKING_URI", None)
     env.pop("PYTHONDONTWRITEBYTECODE", None)
-    done = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True)
+    return env
+
+
+def sh(cwd: Path, *args: str) -> str:
+    """Run a command in ``cwd`` in :func:`environment`; its stdout."""
+    done = subprocess.run(args, cwd=cwd, env=environment(), capture_output=True, text=True)
     assert done.returncode == 0, (
         f"{' '.join(args)} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
     )
@@ -44,10 +50,8 @@ def dvc(cwd: Path, *args: str) -> str:
     return sh(cwd, sys.executable, "-m", "dvc", *args)
 
 
-@pytest.fixture(scope="module")
-def clone(tmp_path_factory) -> Path:
-    """The project's files (as git sees them) in a fresh git repo, set to the smoke study."""
-    dest = tmp_path_factory.mktemp("study")
+def make_clone(dest: Path) -> Path:
+    """The project's files (as git sees them) in a fresh git repo ``dest``: the smoke study."""
     listed = sh(REPO, "git", "ls-files", "--cached", "--others", "--exclude-standard", "-z")
     for name in filter(None, listed.split("\0")):
         if (REPO / name).is_file():
@@ -75,9 +79,51 @@ def clone(tmp_path_factory) -> Path:
     return dest
 
 
+class SmokeStudy:
+    """The smoke study's clone, and its first ``dvc repro`` running in the background.
+
+    tests/conftest.py starts it before the session's first test and runs this module's tests
+    last: the repro is most of this module's time, and the other tests run meanwhile (its
+    stages are their own processes, in their own directory, with their own MLflow store).
+    Its Ray is kept apart too: a test's Ray cluster (tests/test_ray_cluster.py) writes its
+    address to ``/tmp/ray/ray_current_cluster``, where a stage's ``ray.init()`` would find
+    it and join that cluster, so the repro has a Ray temp directory of its own (RAY_TMPDIR).
+    """
+
+    def __init__(self, root: Path) -> None:
+        self.clone = make_clone(root / "clone")
+        self._ray_tmp = Path(tempfile.mkdtemp(prefix="ray-"))  # short: Ray's socket paths
+        self._out, self._err = root / "repro.out", root / "repro.err"
+        with self._out.open("w") as out, self._err.open("w") as err:
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "dvc", "repro"],
+                cwd=self.clone,
+                env={**environment(), "RAY_TMPDIR": str(self._ray_tmp)},
+                stdout=out,
+                stderr=err,
+                start_new_session=True,  # stop() ends the stages too
+            )
+
+    def repro(self) -> str:
+        """The repro's stdout, once it has ended (asserts it succeeded)."""
+        code = self._proc.wait()
+        out, err = self._out.read_text(), self._err.read_text()
+        assert code == 0, f"dvc repro failed:\n{out[-3000:]}\n{err[-3000:]}"
+        return out
+
+    def stop(self) -> None:
+        stop(self._proc)
+        shutil.rmtree(self._ray_tmp, ignore_errors=True)
+
+
 @pytest.fixture(scope="module")
-def first_repro(clone: Path) -> str:
-    return dvc(clone, "repro")
+def clone(smoke_study: SmokeStudy) -> Path:
+    return smoke_study.clone
+
+
+@pytest.fixture(scope="module")
+def first_repro(smoke_study: SmokeStudy) -> str:
+    return smoke_study.repro()
 
 
 def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_repro):
