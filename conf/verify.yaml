@@ -62,10 +62,13 @@ verdict:
   seed: 0                    # bootstrap RNG
 
 # How verdict.margins are derived (pipeline/skills/h2/calibration.py; run by
-# python -m pipeline.stages.factors factors=[calibrate]): the floor's units on these training
-# seeds (every ordered pair), studies of the study's size resampled from them
+# python -m pipeline.factors factors=[calibrate]): the floor's units on these training
+# seeds (every ordered pair), studies of the study's size resampled from them. Three seeds
+# (5-7: 18 floor units per agent) gave margins that the study's own tabular floor failed
+# (return CI [-1.02, 0.56] against +-0.82): resampling 3-seed studies from 3 seeds cannot
+# show more spread than those 3 seeds have. Five seeds (60 units per agent) replace them.
 calibration:
-  seeds: [5, 6, 7]           # not the study's seeds, nor the factors' extra ones (3, 4)
+  seeds: [5, 6, 7, 8, 9]     # not the study's seeds, nor the factors' extra ones (3, 4)
   studies: 200               # simulated studies of the test's size
   quantile: 0.95             # the floor passes (d) in this share of them
   replicates: 500            # bootstrap replicates per simulated study
