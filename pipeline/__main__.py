@@ -1,7 +1,7 @@
-"""``python -m pipeline``: the commands, one line each; ``python -m pipeline CMD ...`` runs one.
+"""``python -m pipeline`` (or ``urf``): the commands, one line each; ``urf CMD ...`` runs one.
 
-``python -m pipeline train arena=corridor seed=0`` is ``python -m pipeline.stages.train
-arena=corridor seed=0``: every command is a module run with ``python -m``.
+``urf train arena=corridor seed=0`` is ``python -m pipeline.stages.train arena=corridor
+seed=0``: every command is a module run with ``python -m``.
 """
 
 import runpy
@@ -38,9 +38,9 @@ def source(module: str) -> Path:
 def listing() -> str:
     """Every command with its module and its line."""
     width = max(map(len, COMMANDS))
-    lines = ["usage: python -m pipeline COMMAND [ARGS ...]", ""]
+    lines = ["usage: urf COMMAND [ARGS ...]   (or: python -m pipeline COMMAND [ARGS ...])", ""]
     lines += [f"  {cmd:<{width}}  {what}" for cmd, (_, what) in COMMANDS.items()]
-    lines += ["", "Each COMMAND is python -m MODULE; its own help: python -m pipeline train --help"]
+    lines += ["", "Each COMMAND is python -m MODULE; its own help: urf train --help"]
     return "\n".join(lines)
 
 
@@ -56,5 +56,10 @@ def main(argv: list[str]) -> None:
     runpy.run_module(module, run_name="__main__", alter_sys=True)
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """The ``urf`` console script."""
     main(sys.argv[1:])
+
+
+if __name__ == "__main__":
+    cli()
