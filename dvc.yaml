@@ -42,6 +42,7 @@ stages:
       - pipeline/runtime/__init__.py
       - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
+      - pipeline/runtime/stage_help.py
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
@@ -116,6 +117,7 @@ stages:
       - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
       - pipeline/runtime/skill_inputs.py
+      - pipeline/runtime/stage_help.py
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
@@ -195,6 +197,7 @@ stages:
       - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
       - pipeline/runtime/skill_inputs.py
+      - pipeline/runtime/stage_help.py
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
@@ -278,6 +281,7 @@ stages:
       - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
       - pipeline/runtime/skill_inputs.py
+      - pipeline/runtime/stage_help.py
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
@@ -358,6 +362,7 @@ stages:
       - pipeline/runtime/__init__.py
       - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
+      - pipeline/runtime/stage_help.py
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py
@@ -419,6 +424,7 @@ stages:
       - pipeline/runtime/__init__.py
       - pipeline/runtime/lifecycle.py
       - pipeline/runtime/schema.py
+      - pipeline/runtime/stage_help.py
       - pipeline/runtime/sweep.py
       - pipeline/skills/__init__.py
       - pipeline/skills/env.py

@@ -1,5 +1,6 @@
 # urf-pipeline: one universal RF, one learner, many arenas.
-# python -m pipeline.stages.train arena=corridor agent=qlearning seed=0 out_dir=PATH
+#   python -m pipeline.stages.train arena=corridor agent=qlearning seed=0 out_dir=PATH
+#   python -m pipeline.stages.train -m agent=qlearning,dqn seed=0,1,2 hydra/launcher=ray
 defaults:
   - config_schema          # pipeline/runtime/schema.py: types and keys of every group
   - arena: obstacles

@@ -1,5 +1,6 @@
 # Extract the skill RF (eq. 3 and exit_value) from a trained Q-table:
 #   python -m pipeline.stages.extract arena=obstacles skill=near_obstacle seed=0
+#   python -m pipeline.stages.extract arena=corridor agent=dqn train_dir=PATH out_dir=PATH
 # The arena, robot, rf and agent groups say what the Q-table in train_dir must have been
 # trained with; a Q-table of another arena or discretisation is refused.
 defaults:

@@ -1,4 +1,6 @@
-# The study's report: python -m pipeline.stages.report  ->  reports/index.md + figures
+# The study's report (reports/index.md + figures):
+#   python -m pipeline.stages.report
+#   python -m pipeline.stages.report artifacts=PATH out_dir=PATH tracking=off
 # Reads what the other stages wrote for the study (conf/study.yaml) under `artifacts`.
 defaults:
   - study_stage_schema        # pipeline/runtime/schema.py: types and keys

@@ -1,5 +1,6 @@
 # Learn pi_M' from scratch on the skill MDP M' (SkillEnv), one exit rule per run:
 #   python -m pipeline.stages.retrain arena=obstacles skill=near_obstacle rule=exit_value seed=0
+#   python -m pipeline.stages.retrain arena=corridor agent=dqn rule=paper extract_dir=PATH out_dir=PATH
 # Same algorithm and settings as train (conf/agent), and the same policy-selection rule:
 # the best greedy snapshot on fixed validation starts (from the training seed), scored by
 # its own MDP's objective. M' has no success criterion, so there the score is the mean

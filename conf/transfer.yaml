@@ -1,5 +1,6 @@
 # The transfer matrix: the greedy policy trained in arena i, evaluated in arena j.
 #   python -m pipeline.stages.transfer
+#   python -m pipeline.stages.transfer artifacts=PATH 'extra_targets=[open,designed-heldout]'
 # Sources: the policies of the study (conf/study.yaml: arenas x agents x seeds) under
 # artifacts/train. Also writes the partial order over the study's arenas (order.json, order.png).
 defaults:

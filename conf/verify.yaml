@@ -1,5 +1,6 @@
 # Compare pi_M' with pi_M on the skill, for every rule in retrain_dirs:
 #   python -m pipeline.stages.verify arena=obstacles skill=near_obstacle seed=0
+#   python -m pipeline.stages.verify arena=wall_hole agent=dqn seed=1 reference_train_dir=PATH reference_seed=2
 # Writes verify.json (the metrics) and verify.md (a table).
 defaults:
   - verify_schema             # pipeline/runtime/schema.py: types and keys

@@ -338,4 +338,5 @@ def test_cli_arena_without_a_light_names_the_key(tmp_path):
 def test_cli_help_offers_the_agents_and_not_their_schemas(tmp_path):
     proc = forked_cli("--help", cwd=tmp_path)
     assert proc.returncode == 0
-    assert "agent: dqn, qlearning\n" in proc.stdout and "_schema" not in proc.stdout
+    assert "agent=qlearning  (of dqn, qlearning)\n" in proc.stdout
+    assert "_schema" not in proc.stdout

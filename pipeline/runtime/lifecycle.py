@@ -36,6 +36,7 @@ from pipeline.core.config import (  # also registers the resolvers
 )
 from pipeline.core.staging import remove_checkpoint, staging, staging_dir, swap_in
 from pipeline.runtime.schema import check_values, register
+from pipeline.runtime.stage_help import stage_help
 from pipeline.runtime.sweep import in_multirun, write_job_failure
 
 T = TypeVar("T")
@@ -50,7 +51,14 @@ def stage_main(config_name: str) -> Callable[[Callable[[DictConfig], Any]], Any]
     in this process or in a Ray worker that imports the stage to run one of its jobs.
     """
     register()
-    return hydra.main(config_path="../../conf", config_name=config_name, version_base="1.3")
+    hydra_main = hydra.main(config_path="../../conf", config_name=config_name, version_base="1.3")
+
+    def decorate(fn: Callable[[DictConfig], Any]) -> Any:
+        main = hydra_main(fn)
+        main.config_name, main.stage_module = config_name, fn.__module__  # for cli's --help
+        return main
+
+    return decorate
 
 
 def cli(main: Callable[[], Any]) -> None:
@@ -59,7 +67,13 @@ def cli(main: Callable[[], Any]) -> None:
     (Hydra would print the parser's traceback.) So is a ``+study_jobs=`` sweep that
     ``conf/study.yaml`` cannot fill. The files are parsed first, ~10 ms. Then the
     MLflow tracker process starts (:func:`may_track`), before Hydra composes the config.
+    ``-h``/``--help`` prints the stage's own help (:mod:`~pipeline.runtime.stage_help`).
     """
+    if {"-h", "--help"} & set(sys.argv[1:]):
+        stage = sys.modules[main.stage_module]
+        name = stage.__spec__.name if stage.__spec__ else stage.__name__
+        print(stage_help(name, stage.__doc__ or "", main.config_name))
+        return
     problem = malformed_yaml(config_dirs(sys.argv[1:])) or study_jobs_problem(sys.argv[1:])
     if problem:
         sys.exit(f"error: {problem}")
@@ -73,13 +87,15 @@ def cli(main: Callable[[], Any]) -> None:
 def may_track(args: list[str]) -> bool:
     """Whether a stage's command line may log to MLflow, so its tracker should start at once.
 
-    Not with ``tracking=off`` or ``tracking.enabled=false``, and not in a multirun (its jobs
-    may run elsewhere, e.g. in Ray tasks). Otherwise tracking is on by default; a config
+    Not with ``tracking=off`` or ``tracking.enabled=false``, not in a multirun (its jobs
+    may run elsewhere, e.g. in Ray tasks), and not when Hydra only prints (``--cfg``,
+    ``--info``, ``--hydra-help``, shell completion). Otherwise tracking is on by default; a config
     that turns it off leaves the spare tracker unused, and it ends with the stage
     (:func:`~pipeline.tracking.tracker.prestart`).
     """
     words = {a.strip().lower().replace(" ", "") for a in args}
     off = {"tracking=off", "tracking.enabled=false", "-m", "--multirun"}
+    off |= {"-c", "--cfg", "-i", "--info", "--hydra-help", "-sc", "--shell-completion"}
     return not words & off
 
 
