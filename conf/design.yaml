@@ -22,7 +22,8 @@ copies: 64                   # arena copies the agent trains in
 seed: 0                      # training seed
 resume: false
 out_dir: ${urf.out_dir:design/${family}-${suite.name}-${agent.name}-seed${seed}}
-arena_dir: conf/arena        # the search's report writes designed-<suite>.yaml here
+arena_dir: null              # where the report writes designed-<suite>.yaml (null: the sweep directory);
+                             # python -m pipeline.design.family promote FILE copies it into conf/arena/
 compare: [obstacles, wall_hole, corridor]   # conf/arena files the report trains and scores beside it
 
 eval:                        # the in-arena evaluation of train (conf/config.yaml)

@@ -58,7 +58,6 @@ def test_a_sweep_with_optuna_and_ray_writes_a_designed_arena_that_trains(tmp_pat
         "+hydra.launcher.ray.init.num_cpus=2",
         f"hydra.sweep.dir={sweep}",
         f"tracking.uri=sqlite:///{tmp_path}/mlflow.db",
-        f"arena_dir={tmp_path}/conf/arena",
         "compare=[obstacles]",
         cwd=tmp_path,
         timeout=600,
@@ -93,7 +92,16 @@ def test_a_sweep_with_optuna_and_ray_writes_a_designed_arena_that_trains(tmp_pat
     assert all("arena.png" in {a.path for a in client.list_artifacts(r.info.run_id)}
                for r in children)  # fmt: skip
 
-    # the best layout is a conf/arena file that loads and trains
+    # the best layout lies in the sweep directory; promoted into conf/arena it trains
+    assert "promote" in proc.stdout and not (tmp_path / "conf").exists()
+    promoted = run_module(
+        "pipeline.design.family",
+        "promote",
+        str(sweep / "designed-smoke.yaml"),
+        f"--to={tmp_path}/conf/arena",
+        cwd=tmp_path,
+    )
+    assert promoted.returncode == 0, promoted.stderr[-3000:]
     designed = tmp_path / "conf" / "arena" / "designed-smoke.yaml"
     layout = parse_layout(yaml.safe_load(designed.read_text()))
     assert layout.name == "designed-smoke"

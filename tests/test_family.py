@@ -13,6 +13,7 @@ from pipeline.core.config import container, known_options
 from pipeline.design.family import (
     load_family,
     param_space,
+    promote,
     resolve_params,
     sample_layout,
     write_arena,
@@ -213,3 +214,28 @@ def test_the_command_line_samples_writes_and_draws(tmp_path):
     assert bad.stderr.strip() == "family wall_hole: hole_width=3 must be within [0.1, 1.5]"
     ranges = cli("params", "corridor", cwd=tmp_path)
     assert ranges.stdout.splitlines()[0] == "width: [0.35, 1.4] default 0.6"
+
+
+def test_promote_copies_a_checked_arena_file_and_refuses_to_overwrite(tmp_path):
+    layout = sample_layout(load_family("obstacles"), {}, 1, name="designed-x")
+    write_arena(tmp_path / "designed-x.yaml", layout, copies=64, note="a search's best")
+    target = promote(tmp_path / "designed-x.yaml", tmp_path / "conf" / "arena")
+    assert target == tmp_path / "conf" / "arena" / "designed-x.yaml"
+    assert target.read_text() == (tmp_path / "designed-x.yaml").read_text()
+    with pytest.raises(ValueError, match="exists already: remove it or pass --force"):
+        promote(tmp_path / "designed-x.yaml", tmp_path / "conf" / "arena")
+    assert promote(tmp_path / "designed-x.yaml", tmp_path / "conf" / "arena", force=True)
+    with pytest.raises(ValueError, match="does not exist"):
+        promote(tmp_path / "nothing.yaml", tmp_path / "conf" / "arena")
+
+
+def test_promote_refuses_a_layout_with_no_way_to_the_light(tmp_path):
+    spec = yaml.safe_load((REPO / "conf/arena/wall_hole.yaml").read_text())
+    spec["name"], spec["walls"] = (
+        "closed",
+        [{"start": [0.0, 2.0], "end": [4.0, 2.0], "thickness": 0.1}],
+    )
+    (tmp_path / "closed.yaml").write_text(yaml.safe_dump(spec))
+    proc = cli("promote", str(tmp_path / "closed.yaml"), f"--to={tmp_path}/arena", cwd=tmp_path)
+    assert proc.returncode == 1 and proc.stderr.startswith("error: arena closed: ")
+    assert len(proc.stderr.strip().splitlines()) == 1 and not (tmp_path / "arena").exists()

@@ -1,5 +1,5 @@
 # Designed for suite heldout: family obstacles, params {'count': 8, 'jitter': 0.1277, 'radius': 0.2578, 'spacing': 0.8974}
-# suite success rate 0.545 in the search (/tmp/dz/real2/sweep/25/design/obstacles-heldout-qlearning-seed0)
+# suite success rate 0.545 in the search (its trial 25, training seed 0: docs/environments.md)
 # (python -m pipeline.stages.design -m, pipeline/stages/design_report.py)
 name: designed-heldout
 copies: 64

@@ -14,6 +14,10 @@ corner, and a collision-free path from every start to the light
 
     python -m pipeline.design.family sample obstacles seed=3 count=5 --write conf/arena/x.yaml
     python -m pipeline.design.family params obstacles
+    python -m pipeline.design.family promote multirun/design-.../designed-heldout.yaml
+
+``promote`` checks an arena file (a search's best layout, :func:`promote`) and copies it
+into ``conf/arena/``.
 """
 
 import argparse
@@ -196,17 +200,49 @@ def write_arena(path: str | Path, layout: Layout, copies: int, note: str = "") -
     save_text(path, header + yaml.safe_dump(arena_spec(layout, copies), sort_keys=False))
 
 
+def promote(source: str | Path, arena_dir: str | Path, force: bool = False) -> Path:
+    """Copy the arena file ``source`` into ``arena_dir`` once it is checked; the new path.
+
+    The layout must parse, be valid and solvable for the default robot and the universal RF
+    (:func:`check_solvable` at 0.02 m).
+
+    Raises:
+        ValueError: one line: ``source`` missing, or the target exists (without ``force``).
+        LayoutError: the layout fails a check.
+
+    """
+    source, target = Path(source), Path(arena_dir) / Path(source).name
+    if not source.is_file():
+        raise ValueError(f"{source} does not exist: give the designed-<suite>.yaml of a search")
+    if target.exists() and not force:
+        raise ValueError(f"{target} exists already: remove it or pass --force to replace it")
+    layout = parse_layout(yaml.safe_load(source.read_text()))
+    rf = load_group("rf", "universal")
+    radius = float(load_group("robot", "default")["radius"])
+    check_solvable(layout, radius, float(rf["k_min"]), float(rf["k_max"]), 0.02)
+    save_text(target, source.read_text())
+    return target
+
+
 def main(argv: Sequence[str] | None = None) -> None:
-    """``sample``: one layout (its figure, optionally a conf/arena file); ``params``: the ranges."""
+    """``sample``: one layout (figure, conf/arena file); ``params``: ranges; ``promote``."""
     ap = argparse.ArgumentParser(
         prog="python -m pipeline.design.family", description=__doc__.split("\n")[0]
     )
-    ap.add_argument("command", choices=["sample", "params"])
-    ap.add_argument("family", help="a conf/arena_family name")
+    ap.add_argument("command", choices=["sample", "params", "promote"])
+    ap.add_argument("family", help="a conf/arena_family name (promote: an arena file)")
     ap.add_argument("overrides", nargs="*", help="seed=N name=NAME and parameters key=value")
     ap.add_argument("--write", metavar="YAML", help="save the layout as this conf/arena file")
     ap.add_argument("--figure", metavar="PNG", help="draw the layout into this file")
+    ap.add_argument("--to", default="conf/arena", help="promote: the arena directory")
+    ap.add_argument("--force", action="store_true", help="promote: replace an existing file")
     args = ap.parse_args(argv)
+    if args.command == "promote":
+        try:
+            print(f"wrote {promote(args.family, args.to, args.force)}")
+        except ValueError as e:  # LayoutError is one
+            raise SystemExit(f"error: {e}") from None
+        return
     cfg = load_family(args.family)
     if args.command == "params":
         for p in param_space(cfg).values():

@@ -4,7 +4,8 @@
 :class:`DesignReport` callback of ``conf/design.yaml`` when a search (``-m``) ends, write:
 
 * ``<arena_dir>/designed-<suite>.yaml``: the best trial's layout as a ``conf/arena`` file
-  (``arena=designed-<suite>``; ``arena_dir`` defaults to ``conf/arena``);
+  (``arena_dir`` defaults to the sweep directory; ``python -m pipeline.design.family
+  promote`` copies it into ``conf/arena/``, where ``arena=designed-<suite>`` loads it);
 * ``history.png`` (each trial's suite score and the best so far) and ``importance.png`` /
   ``importance.json`` (each parameter's importance: Optuna's mean-decrease-in-impurity
   evaluator, a random forest fitted to the trials) in the sweep directory;
@@ -169,8 +170,9 @@ def report(
     sweep_dir = Path(sweep_dir)
     family, suite = str(cfg.family), str(cfg.suite.name)
     best = best_trial(sweep_dir)
-    designed = write_designed(best, family, suite, Path(cfg.arena_dir))
+    designed = write_designed(best, family, suite, Path(cfg.arena_dir or sweep_dir))
     print(f"best layout: {designed} (from {best})", flush=True)
+    print(f"to train in it: python -m pipeline.design.family promote {designed}", flush=True)
     url = storage_url or f"sqlite:///{sweep_dir}/optuna.db"
     importance = study_plots(sweep_dir, url, f"design-{family}-{suite}")
     arenas = {designed.stem: yaml.safe_load(designed.read_text())}

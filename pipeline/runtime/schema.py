@@ -193,7 +193,7 @@ class DesignSchema:
     seed: int = 0
     resume: bool = False
     out_dir: str = MISSING
-    arena_dir: str = "conf/arena"
+    arena_dir: str | None = None  # None: the sweep directory
     compare: list[str] = field(default_factory=list)
 
 
