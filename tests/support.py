@@ -21,6 +21,7 @@ from omegaconf import OmegaConf
 
 from pipeline.arena.layout import LayoutError
 from pipeline.core.config import CONF_DIR
+from pipeline.core.timings import is_timing
 from pipeline.runtime.schema import register
 
 ARENA_IDS = ["urf/Obstacles-v0", "urf/WallHole-v0", "urf/Corridor-v0", "urf/Open-v0"]
@@ -62,7 +63,14 @@ def compose_config(*overrides: str, config_name: str = "config"):
         return compose(config_name, overrides=list(overrides))
 
 
-TRAIN_OUTPUTS = ("metrics.json", "learning_curve.csv", "learning_curve.png", "arena.png")
+TRAIN_OUTPUTS = (
+    "metrics.json",
+    "timings.json",
+    "learning_curve.csv",
+    "timings.csv",
+    "learning_curve.png",
+    "arena.png",
+)
 TRAIN_METRICS = (
     "eval/success_rate",
     "eval/mean_return",
@@ -76,11 +84,14 @@ TRAIN_METRICS = (
 def check_train_outputs(out: Path, metrics: dict, model: str, keys: tuple = ()) -> dict:
     """Assert the train stage wrote every artefact (``model``: the agent's own) and metric.
 
-    Returns the saved ``metrics.json``.
+    Returns the saved metrics: ``metrics.json`` with ``timings.json``, where the wall times
+    and speeds are (:mod:`pipeline.core.timings`).
     """
     for name in (model, *TRAIN_OUTPUTS, "trajectories.png"):
         assert (out / name).stat().st_size > 0, name
-    saved = json.loads((out / "metrics.json").read_text())
+    results = json.loads((out / "metrics.json").read_text())
+    assert not any(is_timing(key) for key in results)
+    saved = {**results, **json.loads((out / "timings.json").read_text())}
     assert saved == pytest.approx(metrics)
     for key in (*TRAIN_METRICS, *keys):
         assert key in saved, key

@@ -302,6 +302,23 @@ def test_a_second_repro_runs_nothing_and_the_status_is_clean(clone, first_repro)
     assert "Data and pipelines are up to date" in dvc(clone, "status")
 
 
+def test_a_forced_train_with_the_same_policies_leaves_every_stage_below_it_current(
+    clone, first_repro
+):
+    out = clone / "artifacts" / "train" / ARENAS[0]
+
+    def files() -> dict[str, bytes]:  # the stage's DVC output, as DVC hashes it
+        return {str(p.relative_to(out)): p.read_bytes() for p in out.rglob("*")
+                if p.is_file() and p.name not in ("timings.json", "timings.csv")}  # fmt: skip
+
+    before, timings = files(), (out / "qlearning-seed0" / "timings.json").read_text()
+    forced = dvc(clone, "repro", "--force", "--single-item", f"train@{ARENAS[0]}")
+    assert f"Running stage 'train@{ARENAS[0]}'" in forced
+    assert files() == before  # bit for bit: policies, curves, figures, metrics
+    assert (out / "qlearning-seed0" / "timings.json").read_text() != timings  # a new run
+    assert "Data and pipelines are up to date" in dvc(clone, "status")
+
+
 def test_bytecode_beside_the_code_changes_no_stage(clone, first_repro):
     # every module imported with bytecode on, as a user's Python does: __pycache__/ appears
     # beside the code the stages depend on, and no stage is changed by it

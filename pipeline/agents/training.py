@@ -22,8 +22,9 @@ from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.evaluate import Evaluation, evaluate
 from pipeline.arena.figures import arena_figure, learning_curve_figure, trajectories_figure
 from pipeline.core.config import container
-from pipeline.core.io import save_csv, save_figure, save_json
+from pipeline.core.io import save_figure
 from pipeline.core.staging import checkpoint_dir
+from pipeline.core.timings import save_curve, save_metrics
 
 log = logging.getLogger(__name__)
 
@@ -139,10 +140,10 @@ def train_and_write(
         "perf/steps_per_s": result.steps / result.wall_s,
         **result.extra,
     }
-    save_csv(out / "learning_curve.csv", result.history)
+    save_curve(out, result.history)
     save_figure(out / "learning_curve.png", learning_curve_figure(result.history, name))
     write_figures(out, batch, ev, name)
-    save_json(out / "metrics.json", metrics)
+    save_metrics(out, metrics)
     log.info(
         "%s: eval/success_rate %.3f, mean steps %.1f, %.0f steps/s -> %s",
         name,

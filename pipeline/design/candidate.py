@@ -19,8 +19,9 @@ from pipeline.agents.training import build, train_and_write
 from pipeline.arena.layout import Layout
 from pipeline.arena.schema import ArenaSchema
 from pipeline.core.config import container
-from pipeline.core.io import load_json, save_json
+from pipeline.core.io import load_json
 from pipeline.core.staging import checkpoint_dir
+from pipeline.core.timings import save_metrics
 from pipeline.design.family import load_family, resolve_params, sample_layout, write_arena
 from pipeline.design.scoring import score_train_dir, success_rate
 from pipeline.design.suite import Suite
@@ -78,7 +79,7 @@ def train_and_score(
         batch.close()
     per_layout = score_train_dir(cfg.out_dir, suite, str(cfg.agent.name))
     metrics["suite/success_rate"] = success_rate(per_layout)
-    save_json(Path(cfg.out_dir) / "metrics.json", metrics)
+    save_metrics(cfg.out_dir, metrics)
     return metrics, per_layout
 
 
@@ -91,7 +92,7 @@ def design_job(cfg: DictConfig, layout: Layout, params: dict[str, float], suite:
     write_arena(out / f"{layout.name}.yaml", layout, int(cfg.copies), note)
     metrics[OBJECTIVE] = metrics["suite/success_rate"]
     metrics.update({f"layout/{k}": float(v) for k, v in params.items()})
-    save_json(out / "metrics.json", metrics)
+    save_metrics(out, metrics)
     log.info("design %s %s: suite %s success rate %.3f", cfg.family, short(params), suite.name,
              metrics[OBJECTIVE])  # fmt: skip
     return metrics[OBJECTIVE]

@@ -21,6 +21,7 @@ from pipeline.arena.layout import load_layout
 from pipeline.core.config import CONF_DIR, load_group
 from pipeline.core.io import atomic_path, save_csv, save_figure, save_json, save_text
 from pipeline.core.paths import extract_dir, train_dir, transfer_dir, verify_dir
+from pipeline.core.timings import load_metrics
 from pipeline.mdp.rules import RULE_NAMES
 from pipeline.report.h2 import (
     verdicts,
@@ -63,7 +64,7 @@ def gather(cfg: DictConfig) -> dict[str, Any]:
     runs = [(arena, agent) for arena in s.arenas for agent in s.agents]
     cases = [(a, g, k) for a in s.arenas for g in s.skill_agents for k in s.skills]
     return {
-        "train": {r: read_json(train_dir(*r, s.seed, root) / "metrics.json") for r in runs},
+        "train": {r: load_metrics(train_dir(*r, s.seed, root)) for r in runs},
         "curves": {r: read_curve(train_dir(*r, s.seed, root) / "learning_curve.csv") for r in runs},
         "verify": {c: read_json(verify_dir(*c, s.seed, root) / "verify.json") for c in cases},
         "exits": {

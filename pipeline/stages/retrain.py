@@ -20,7 +20,8 @@ from omegaconf import DictConfig
 from pipeline.agents.base import Trained, TrainJob
 from pipeline.arena.evaluate import evaluate
 from pipeline.core.config import container
-from pipeline.core.io import save_csv, save_json, save_npz
+from pipeline.core.io import save_npz
+from pipeline.core.timings import save_curve, save_metrics
 from pipeline.mdp.rules import ExitRule
 from pipeline.runtime.lifecycle import cli, run_or_exit, stage_main, tracked_stage
 from pipeline.runtime.skill_inputs import (
@@ -91,8 +92,8 @@ def run(cfg: DictConfig) -> dict[str, float]:
         "retrain/pi_m_mean_return": float(original.returns.mean()),
         "perf/steps_per_s": result.steps / max(result.wall_s, 1e-9),
     }
-    save_csv(out / "learning_curve.csv", result.history)
-    save_json(out / "metrics.json", metrics)
+    save_curve(out, result.history)
+    save_metrics(out, metrics)
     log.info(
         "%s: greedy return in M' %.2f (pi_M there: %.2f), %.0f steps/s -> %s",
         name,

@@ -11,10 +11,20 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from pipeline.core.timings import CURVE, TIMING_CURVE, TIMINGS
+
 if TYPE_CHECKING:
     import torch
 
     from pipeline.tracking.tracker import Tracker
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    """The rows of a CSV file with a header (none if it does not exist)."""
+    if not path.is_file():
+        return []
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
 
 
 def _finite(value: Any) -> float | None:
@@ -131,20 +141,23 @@ class RunLogger:
     ) -> dict[str, Any]:
         """Log what a stage wrote to ``out_dir``; returns the final metrics (``{}``: none).
 
-        The history from ``learning_curve.csv``, the final metrics from ``metrics_file``
-        (flat JSON, at the history's last step; None: no such file) and every file as an
-        artefact. Missing files are skipped. Models are not logged here: the agent that
-        trained one logs it with :meth:`log_pytorch_model`.
+        The history from ``learning_curve.csv`` (with ``timings.csv``'s columns), the final
+        metrics from ``metrics_file`` (flat JSON, at the history's last step; None: no such
+        file; with ``timings.json``'s entries) and every file as an artefact
+        (:mod:`pipeline.core.timings`). Missing files are skipped. Models are not logged
+        here: the agent that trained one logs it with :meth:`log_pytorch_model`.
         """
         if not self.enabled:
             return {}
         out = Path(out_dir)
-        curve = out / "learning_curve.csv"
-        if curve.is_file():
-            with curve.open(newline="") as f:
-                self.log_history(list(csv.DictReader(f)))
+        history = read_rows(out / CURVE)
+        timings = {row["step"]: row for row in read_rows(out / TIMING_CURVE)}
+        if history:
+            self.log_history([{**timings.get(row["step"], {}), **row} for row in history])
         final = out / metrics_file if metrics_file else None
         metrics = json.loads(final.read_text()) if final is not None and final.is_file() else {}
+        if (out / TIMINGS).is_file():
+            metrics.update(json.loads((out / TIMINGS).read_text()))
         self.log_metrics(metrics)
         self.log_artifacts(out)
         return metrics
