@@ -15,7 +15,7 @@ from tensordict import TensorDict
 from test_train_stage import forked_cli
 from torchrl.envs.utils import check_env_specs
 
-from pipeline.agents.dqn.model import NStep, load_dqn_policy
+from pipeline.agents.dqn.model import NStep, load_dqn_policy, save_q_net
 from pipeline.agents.training import build, eval_starts
 from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.evaluate import evaluate
@@ -229,3 +229,13 @@ def test_a_damaged_network_is_one_line_naming_it_and_its_stage(tmp_path, how):
     message = str(refused.value)
     assert message.startswith(f"artefact {run_dir / 'q_net.pt'} is corrupt or truncated")
     assert message.endswith("rerun the train stage") and "\n" not in message
+
+
+def test_the_same_network_saves_to_the_same_bytes_wherever_it_goes(tmp_path):
+    # DVC hashes q_net.pt: a re-run that learns the same network must write the same file
+    torch.manual_seed(0)
+    net = torch.nn.Sequential(torch.nn.Linear(3, 4), torch.nn.ReLU(), torch.nn.Linear(4, 2))
+    for name in ("a", "b"):
+        (tmp_path / name).mkdir()
+        save_q_net(tmp_path / name / "q_net.pt", net, {"seed": 0})
+    assert (tmp_path / "a/q_net.pt").read_bytes() == (tmp_path / "b/q_net.pt").read_bytes()

@@ -7,6 +7,7 @@ The training loop is :mod:`pipeline.agents.dqn.loop`, the config
 the public artefact ``q_net.pt`` with :func:`save_q_net` / :func:`load_dqn_policy`.
 """
 
+import io
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -156,9 +157,16 @@ def net_policy(net: torch.nn.Module, transform: ObsTransform) -> Policy:
 
 
 def save_q_net(path: Path, net: MLP, meta: Mapping[str, Any]) -> None:
-    """Write ``q_net.pt`` atomically: the state dict plus ``meta`` (config, obs transform)."""
+    """Write ``q_net.pt`` atomically: the state dict plus ``meta`` (config, obs transform).
+
+    Saved through memory: ``torch.save`` into a file names the zip's root folder after the
+    file (here the random temporary name), so the same network would give other bytes and
+    DVC another hash.
+    """
+    buf = io.BytesIO()
+    torch.save({"state_dict": net.state_dict(), "meta": dict(meta)}, buf)
     with atomic_path(path) as tmp:
-        torch.save({"state_dict": net.state_dict(), "meta": dict(meta)}, tmp)
+        tmp.write_bytes(buf.getvalue())
 
 
 def load_q_net(train_dir: str | Path) -> tuple[MLP, dict[str, Any]]:
