@@ -6,9 +6,38 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from pipeline.arena.episodes import make_arena_batch
+from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.figures import arena_figure, plt
 from pipeline.arena.layout import Layout
+
+
+def observation_space(batch: ArenaBatch) -> spaces.Box:
+    """The ``Box`` of one copy's observation: distances from 0, the bearing in [-pi, pi].
+
+    ``light_dist`` is bounded by the boundary's diagonal plus 1 m (a robot just outside it).
+    """
+    robot, (xmin, ymin, xmax, ymax) = batch.robot, batch.layout.boundary
+    diag, n = float(np.hypot(xmax - xmin, ymax - ymin)), robot.n_sensors
+    low = np.array([0.0, -np.pi] + [0.0] * n, dtype=np.float32)
+    high = np.array([diag + 1.0, np.pi] + [robot.sensor_range] * n, dtype=np.float32)
+    return spaces.Box(low, high, dtype=np.float32)
+
+
+def frame(batch: ArenaBatch, copy: int, obs: np.ndarray) -> np.ndarray:
+    """Copy ``copy`` of ``batch``: its arena, robot and rays (readings ``obs[2:]``) as RGB.
+
+    Returns:
+        An (H, W, 3) uint8 array.
+
+    """
+    fig = arena_figure(
+        batch.layout, batch.rf.k_min, batch.pose[copy], batch.robot.radius,
+        batch.robot.sensor_angles, obs[2:],
+    )  # fmt: skip
+    fig.canvas.draw()
+    image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    plt.close(fig)
+    return image
 
 
 class ArenaEnv(gym.Env):
@@ -53,17 +82,8 @@ class ArenaEnv(gym.Env):
         self.render_mode = render_mode
         self._batch = make_arena_batch(arena, copies=1, **overrides)
         self._obs = np.zeros(2 + self._batch.robot.n_sensors, dtype=np.float32)
-        robot, layout = self._batch.robot, self._batch.layout
-        diag = float(
-            np.hypot(
-                layout.boundary[2] - layout.boundary[0], layout.boundary[3] - layout.boundary[1]
-            )
-        )
-        n = robot.n_sensors
-        low = np.array([0.0, -np.pi] + [0.0] * n, dtype=np.float32)
-        high = np.array([diag + 1.0, np.pi] + [robot.sensor_range] * n, dtype=np.float32)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.action_space = spaces.Discrete(robot.n_actions)
+        self.observation_space = observation_space(self._batch)
+        self.action_space = spaces.Discrete(self._batch.robot.n_actions)
         self._ended = False  # the episode terminated or was truncated: reset() first
 
     @property
@@ -128,15 +148,7 @@ class ArenaEnv(gym.Env):
         """The arena, the robot and its rays as an (H, W, 3) uint8 array (``rgb_array``)."""
         if self.render_mode is None:
             return None
-        batch = self._batch
-        fig = arena_figure(
-            batch.layout, batch.rf.k_min, batch.pose[0], batch.robot.radius,
-            batch.robot.sensor_angles, self._obs[2:],
-        )  # fmt: skip
-        fig.canvas.draw()
-        image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-        plt.close(fig)
-        return image
+        return frame(self._batch, 0, self._obs)
 
     def close(self) -> None:
         """Release the PyBullet client."""
