@@ -28,8 +28,10 @@ stages:
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
+      - pipeline/design/family_env.py
       - pipeline/design/generators.py
       - pipeline/design/reach.py
+      - pipeline/design/registration.py
       - pipeline/mdp/__init__.py
       - pipeline/mdp/_matrix.py
       - pipeline/mdp/estimate.py
@@ -102,8 +104,10 @@ stages:
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
+      - pipeline/design/family_env.py
       - pipeline/design/generators.py
       - pipeline/design/reach.py
+      - pipeline/design/registration.py
       - pipeline/mdp/__init__.py
       - pipeline/mdp/_matrix.py
       - pipeline/mdp/estimate.py
@@ -182,8 +186,10 @@ stages:
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
+      - pipeline/design/family_env.py
       - pipeline/design/generators.py
       - pipeline/design/reach.py
+      - pipeline/design/registration.py
       - pipeline/mdp/__init__.py
       - pipeline/mdp/_matrix.py
       - pipeline/mdp/estimate.py
@@ -266,8 +272,10 @@ stages:
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
+      - pipeline/design/family_env.py
       - pipeline/design/generators.py
       - pipeline/design/reach.py
+      - pipeline/design/registration.py
       - pipeline/mdp/__init__.py
       - pipeline/mdp/_matrix.py
       - pipeline/mdp/estimate.py
@@ -347,8 +355,10 @@ stages:
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
+      - pipeline/design/family_env.py
       - pipeline/design/generators.py
       - pipeline/design/reach.py
+      - pipeline/design/registration.py
       - pipeline/mdp/__init__.py
       - pipeline/mdp/_matrix.py
       - pipeline/mdp/estimate.py
@@ -411,8 +421,10 @@ stages:
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
+      - pipeline/design/family_env.py
       - pipeline/design/generators.py
       - pipeline/design/reach.py
+      - pipeline/design/registration.py
       - pipeline/mdp/__init__.py
       - pipeline/mdp/_matrix.py
       - pipeline/mdp/estimate.py

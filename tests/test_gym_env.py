@@ -6,15 +6,26 @@ from support import ARENA_IDS
 
 from pipeline.arena.gym_env import ArenaEnv
 from pipeline.arena.layout import LayoutError
-from pipeline.core.config import load_group
+from pipeline.arena.registration import arena_ids
+from pipeline.core.config import known_options, load_group
 
 
-@pytest.mark.parametrize("env_id", ARENA_IDS)
-def test_check_env_passes(env_id):
+@pytest.mark.parametrize("env_id", sorted(arena_ids()))
+def test_check_env_passes_on_every_registered_arena(env_id):
     env = gym.make(env_id)
     check_env(env.unwrapped, skip_render_check=True)
     assert env.spec.max_episode_steps == 500  # the universal RF's time limit
     env.close()
+
+
+def test_every_arena_file_is_an_id_and_the_paper_ids_are_unchanged():
+    ids = arena_ids()
+    assert sorted(ids.values()) == known_options("arena")
+    assert {i: ids[i] for i in ARENA_IDS} == dict(
+        zip(ARENA_IDS, ["obstacles", "wall_hole", "corridor", "open"], strict=True)
+    )
+    assert ids["urf/SampleObstaclesWall0-v0"] == "sample-obstacles_wall-0"
+    assert all(env_id in gym.registry for env_id in ids)
 
 
 def test_public_contract():
