@@ -3,6 +3,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -88,3 +90,21 @@ def test_scale_benchmark_prints_its_table_against_the_in_process_learner():
     assert rows[0] == "| W workers | robot-steps/s | x in-process | x W=1 |"
     assert rows[1].startswith("| in-process | ") and rows[1].endswith(" | 1.00x | – |")
     assert rows[2].startswith("| 1 | ") and rows[2].endswith(" | 1.00x |")
+
+
+def test_vector_benchmark_prints_the_vector_envs_ratio_to_sync_and_async():
+    proc = bench("vector", "--copies", "4", "--async-envs", "2", "--seconds", "0.3")
+    assert proc.returncode == 0, proc.stderr
+    assert "| variant | copies | robot-steps/s | vector env x |" in proc.stdout
+    rows = {
+        row[1].strip(): row
+        for row in (line.split("|") for line in proc.stdout.splitlines())
+        if len(row) == 6 and row[1].strip() in ("vector", "sync", "async")
+    }
+    assert [rows[m][2].strip() for m in ("vector", "sync", "async")] == ["4", "4", "2"]
+    rate = {m: float(row[3].replace(",", "")) for m, row in rows.items()}
+    for mode, row in rows.items():  # the printed rates are rounded: a ratio to within 1 %
+        assert float(row[4].strip()[:-1]) == pytest.approx(rate["vector"] / rate[mode], rel=0.01)
+    assert "load average" in proc.stdout
+    proc = bench("vector", "--copies", "0")
+    assert proc.returncode == 2 and "--copies and --async-envs must be >= 1" in proc.stderr

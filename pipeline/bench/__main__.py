@@ -5,6 +5,7 @@
 ``python -m pipeline.bench dqn [--arena A] [--workers 0,1,2] [--seconds S]``
 ``python -m pipeline.bench study [--dir D] [--interval S] [-- DVC REPRO ARGS]``
 ``python -m pipeline.bench startup --baseline DIR [--repeats N]``
+``python -m pipeline.bench vector [--arena A] [--copies K] [--async-envs N] [--seconds S]``
 """
 
 import argparse
@@ -60,6 +61,15 @@ def main(argv: list[str] | None = None) -> None:
     )
     p_startup.add_argument("--baseline", required=True, help="the other checkout's directory")
     p_startup.add_argument("--repeats", type=int, default=5, help="runs of each, alternated")
+    p_vector = sub.add_parser(
+        "vector", help="the Gymnasium vector env against SyncVectorEnv and AsyncVectorEnv"
+    )
+    p_vector.add_argument("--arena", default="obstacles")
+    p_vector.add_argument("--copies", type=int, default=64, help="K copies of each variant")
+    p_vector.add_argument(
+        "--async-envs", type=int, default=None, help="single envs of AsyncVectorEnv (default K)"
+    )
+    p_vector.add_argument("--seconds", type=float, default=3.0, help="time per variant")
     args = parser.parse_args(argv)
     if args.bench == "startup":
         if args.repeats < 1:
@@ -93,6 +103,13 @@ def main(argv: list[str] | None = None) -> None:
         from pipeline.bench import dqn  # imports torch and TorchRL: only when asked for
 
         dqn.main(args.arena, workers, args.seconds)
+    elif args.bench == "vector":
+        async_envs = args.copies if args.async_envs is None else args.async_envs
+        if min(args.copies, async_envs) < 1:
+            parser.error(f"--copies and --async-envs must be >= 1, got {args.copies}, {async_envs}")
+        from pipeline.bench import vector  # starts processes: only when asked for
+
+        vector.main(args.arena, args.copies, async_envs, args.seconds)
 
 
 if __name__ == "__main__":
