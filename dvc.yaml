@@ -24,7 +24,20 @@ stages:
     deps:                    # the code of a stage that runs an agent (pipeline/agents: the plugins)
       - pipeline/__init__.py
       - pipeline/agents
-      - pipeline/arena
+      - pipeline/arena/__init__.py
+      - pipeline/arena/core.py
+      - pipeline/arena/discretise.py
+      - pipeline/arena/episodes.py
+      - pipeline/arena/evaluate.py
+      - pipeline/arena/figures.py
+      - pipeline/arena/gym_env.py
+      - pipeline/arena/layout.py
+      - pipeline/arena/probe.py
+      - pipeline/arena/registration.py
+      - pipeline/arena/robot.py
+      - pipeline/arena/schema.py
+      - pipeline/arena/torchrl_env.py
+      - pipeline/arena/vector_env.py
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
@@ -100,7 +113,20 @@ stages:
       - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
-      - pipeline/arena
+      - pipeline/arena/__init__.py
+      - pipeline/arena/core.py
+      - pipeline/arena/discretise.py
+      - pipeline/arena/episodes.py
+      - pipeline/arena/evaluate.py
+      - pipeline/arena/figures.py
+      - pipeline/arena/gym_env.py
+      - pipeline/arena/layout.py
+      - pipeline/arena/probe.py
+      - pipeline/arena/registration.py
+      - pipeline/arena/robot.py
+      - pipeline/arena/schema.py
+      - pipeline/arena/torchrl_env.py
+      - pipeline/arena/vector_env.py
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
@@ -182,7 +208,20 @@ stages:
       - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
-      - pipeline/arena
+      - pipeline/arena/__init__.py
+      - pipeline/arena/core.py
+      - pipeline/arena/discretise.py
+      - pipeline/arena/episodes.py
+      - pipeline/arena/evaluate.py
+      - pipeline/arena/figures.py
+      - pipeline/arena/gym_env.py
+      - pipeline/arena/layout.py
+      - pipeline/arena/probe.py
+      - pipeline/arena/registration.py
+      - pipeline/arena/robot.py
+      - pipeline/arena/schema.py
+      - pipeline/arena/torchrl_env.py
+      - pipeline/arena/vector_env.py
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
@@ -268,7 +307,20 @@ stages:
       - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
-      - pipeline/arena
+      - pipeline/arena/__init__.py
+      - pipeline/arena/core.py
+      - pipeline/arena/discretise.py
+      - pipeline/arena/episodes.py
+      - pipeline/arena/evaluate.py
+      - pipeline/arena/figures.py
+      - pipeline/arena/gym_env.py
+      - pipeline/arena/layout.py
+      - pipeline/arena/probe.py
+      - pipeline/arena/registration.py
+      - pipeline/arena/robot.py
+      - pipeline/arena/schema.py
+      - pipeline/arena/torchrl_env.py
+      - pipeline/arena/vector_env.py
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
@@ -351,7 +403,20 @@ stages:
       - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
-      - pipeline/arena
+      - pipeline/arena/__init__.py
+      - pipeline/arena/core.py
+      - pipeline/arena/discretise.py
+      - pipeline/arena/episodes.py
+      - pipeline/arena/evaluate.py
+      - pipeline/arena/figures.py
+      - pipeline/arena/gym_env.py
+      - pipeline/arena/layout.py
+      - pipeline/arena/probe.py
+      - pipeline/arena/registration.py
+      - pipeline/arena/robot.py
+      - pipeline/arena/schema.py
+      - pipeline/arena/torchrl_env.py
+      - pipeline/arena/vector_env.py
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
@@ -417,7 +482,20 @@ stages:
       - pipeline/agents/limits.py
       - pipeline/agents/registry.py
       - pipeline/agents/tabular
-      - pipeline/arena
+      - pipeline/arena/__init__.py
+      - pipeline/arena/core.py
+      - pipeline/arena/discretise.py
+      - pipeline/arena/episodes.py
+      - pipeline/arena/evaluate.py
+      - pipeline/arena/figures.py
+      - pipeline/arena/gym_env.py
+      - pipeline/arena/layout.py
+      - pipeline/arena/probe.py
+      - pipeline/arena/registration.py
+      - pipeline/arena/robot.py
+      - pipeline/arena/schema.py
+      - pipeline/arena/torchrl_env.py
+      - pipeline/arena/vector_env.py
       - pipeline/core
       - pipeline/design/__init__.py
       - pipeline/design/family.py
