@@ -8,10 +8,12 @@ PyBullet world, ``vectorization_mode="vector_entry_point"``); ``sync``, a
 ``SyncVectorEnv`` of K single envs (a PyBullet client each, stepped one after the other in
 this process); ``async``, an ``AsyncVectorEnv`` of single envs, one process each. All
 three autoreset in the same step, take random actions and cast PyBullet's ray batches on
-one thread. Each is built, reset and stepped a few ticks before its clock starts, then
-stepped for about ``seconds``; the table gives robot-steps/s and the vector env's ratio to
-each. ``--async-envs`` gives the async variant fewer single envs (and processes) than K:
-its rate is still robot-steps/s, of fewer copies.
+one thread. All three are built, reset and stepped a few ticks before any clock starts;
+then each is stepped for ``seconds / SLICES`` in turn, ``SLICES`` times, so that a change
+in the machine's load falls on every variant alike. The table gives robot-steps/s (all
+steps over all slices' time) and the vector env's ratio to each. ``--async-envs`` gives
+the async variant fewer single envs (and processes) than K: its rate is still
+robot-steps/s, of fewer copies.
 """
 
 import os
@@ -36,28 +38,44 @@ MODES = {
     },
 }
 WARMUP_TICKS = 5
+#: Each variant's time is split into this many slices, taken in turn.
+SLICES = 3
 
 
-def steps_per_s(envs: gym.vector.VectorEnv, seconds: float, rng: np.random.Generator) -> float:
-    """Robot-steps/s of random actions on ``envs`` for about ``seconds`` (after a warm-up)."""
+def make(arena: str, mode: str, copies: int) -> gym.vector.VectorEnv:
+    """One variant of :data:`MODES`, reset and warmed up."""
+    envs = gym.make_vec(env_id(arena), num_envs=copies, num_threads=1, **MODES[mode])
     envs.reset(seed=0)
-    k, n = envs.num_envs, envs.single_action_space.n
+    rng = np.random.default_rng(0)
     for _ in range(WARMUP_TICKS):
-        envs.step(rng.integers(0, n, k))
+        envs.step(rng.integers(0, envs.single_action_space.n, copies))
+    return envs
+
+
+def run(envs: gym.vector.VectorEnv, seconds: float, rng: np.random.Generator) -> tuple[int, float]:
+    """Random actions on ``envs`` for about ``seconds``: ``(robot-steps, wall seconds)``."""
+    k, n = envs.num_envs, envs.single_action_space.n
     ticks, t0 = 0, time.perf_counter()
     while (wall := time.perf_counter() - t0) < seconds:
         envs.step(rng.integers(0, n, k))
         ticks += 1
-    return ticks * k / wall
+    return ticks * k, wall
 
 
-def measure(arena: str, mode: str, copies: int, seconds: float) -> float:
-    """Robot-steps/s of one variant of :data:`MODES` with ``copies`` copies."""
-    envs = gym.make_vec(env_id(arena), num_envs=copies, num_threads=1, **MODES[mode])
+def measure(arena: str, copies: dict[str, int], seconds: float) -> dict[str, float]:
+    """Robot-steps/s of every variant, ``copies[mode]`` copies each, in interleaved slices."""
+    envs = {mode: make(arena, mode, k) for mode, k in copies.items()}
+    done = dict.fromkeys(envs, (0, 0.0))
+    rng = np.random.default_rng(1)
     try:
-        return steps_per_s(envs, seconds, np.random.default_rng(0))
+        for _ in range(SLICES):
+            for mode, env in envs.items():
+                steps, wall = run(env, seconds / SLICES, rng)
+                done[mode] = (done[mode][0] + steps, done[mode][1] + wall)
     finally:
-        envs.close()
+        for env in envs.values():
+            env.close()
+    return {mode: steps / wall for mode, (steps, wall) in done.items()}
 
 
 def report(rates: dict[str, float], copies: dict[str, int]) -> str:
@@ -72,10 +90,8 @@ def report(rates: dict[str, float], copies: dict[str, int]) -> str:
 def main(arena: str, copies: int, async_envs: int, seconds: float) -> None:
     """Measure the three variants and print the table, with the machine's load."""
     counts = {"vector": copies, "sync": copies, "async": async_envs}
-    rates = {}
-    for mode, k in counts.items():
-        rates[mode] = measure(arena, mode, k, seconds)
-        print(f"  {mode:<7s} {k:>4d} copies {rates[mode]:>9,.0f} robot-steps/s", flush=True)
+    rates = measure(arena, counts, seconds)
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
-    print(f"\narena {arena}, random actions, ray threads 1, load average {load}\n")
+    print(f"arena {arena}, random actions, ray threads 1, {SLICES} slices of each variant")
+    print(f"load average {load}\n")
     print(report(rates, counts))
