@@ -24,7 +24,9 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 
-def copy_infos(infos: dict[str, Any], terminated: np.ndarray, truncated: np.ndarray):
+def copy_infos(
+    infos: dict[str, Any], terminated: np.ndarray, truncated: np.ndarray
+) -> list[dict[str, Any]]:
     """Gymnasium's vector infos (arrays with ``_key`` masks) as SB3's list of per-copy dicts."""
     ended = terminated | truncated
     out: list[dict[str, Any]] = []

@@ -55,7 +55,9 @@ def masked_info(values: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np
     return info
 
 
-def step_infos(obs: np.ndarray, reached: np.ndarray, blocked: np.ndarray, ended: np.ndarray):
+def step_infos(
+    obs: np.ndarray, reached: np.ndarray, blocked: np.ndarray, ended: np.ndarray
+) -> dict[str, Any]:
     """The infos of a same-step autoreset tick, laid out as ``SyncVectorEnv`` lays them out.
 
     Copies still running report their step's info; copies that ended report the new
