@@ -95,16 +95,20 @@ def test_scale_benchmark_prints_its_table_against_the_in_process_learner():
 def test_vector_benchmark_prints_the_vector_envs_ratio_to_sync_and_async():
     proc = bench("vector", "--copies", "4", "--async-envs", "2", "--seconds", "0.3")
     assert proc.returncode == 0, proc.stderr
-    assert "| variant | copies | robot-steps/s | vector env x |" in proc.stdout
+    header = "| variant | copies | robot-steps/s | vector env x | robot-steps per CPU s |"
+    assert header in proc.stdout
     rows = {
         row[1].strip(): row
         for row in (line.split("|") for line in proc.stdout.splitlines())
-        if len(row) == 6 and row[1].strip() in ("vector", "sync", "async")
+        if len(row) == 8 and row[1].strip() in ("vector", "sync", "async")
     }
     assert [rows[m][2].strip() for m in ("vector", "sync", "async")] == ["4", "4", "2"]
-    rate = {m: float(row[3].replace(",", "")) for m, row in rows.items()}
-    for mode, row in rows.items():  # the printed rates are rounded: a ratio to within 1 %
-        assert float(row[4].strip()[:-1]) == pytest.approx(rate["vector"] / rate[mode], rel=0.01)
+    for rate, ratio in ((3, 4), (5, 6)):  # per wall second, per CPU second
+        value = {m: float(row[rate].replace(",", "")) for m, row in rows.items()}
+        for row in rows.values():  # the printed rates are rounded: a ratio to within 1 %
+            expected = value["vector"] / float(row[rate].replace(",", ""))
+            assert float(row[ratio].strip()[:-1]) == pytest.approx(expected, rel=0.01)
+        assert min(value.values()) > 0
     assert "load average" in proc.stdout
     proc = bench("vector", "--copies", "0")
     assert proc.returncode == 2 and "--copies and --async-envs must be >= 1" in proc.stderr

@@ -11,7 +11,10 @@ three autoreset in the same step, take random actions and cast PyBullet's ray ba
 one thread. All three are built, reset and stepped a few ticks before any clock starts;
 then each is stepped for ``seconds / SLICES`` in turn, ``SLICES`` times, so that a change
 in the machine's load falls on every variant alike. The table gives robot-steps/s (all
-steps over all slices' time) and the vector env's ratio to each. ``--async-envs`` gives
+steps over all slices' wall time) and the vector env's ratio to each, and the same per
+CPU second (this process's, and the async workers'): on a busy machine a variant of 64
+processes wins a larger share of the CPUs than one process does, and the CPU rate is
+what each way of stepping costs, whatever share it got. ``--async-envs`` gives
 the async variant fewer single envs (and processes) than K: its rate is still
 robot-steps/s, of fewer copies.
 """
@@ -52,46 +55,64 @@ def make(arena: str, mode: str, copies: int) -> gym.vector.VectorEnv:
     return envs
 
 
-def run(envs: gym.vector.VectorEnv, seconds: float, rng: np.random.Generator) -> tuple[int, float]:
-    """Random actions on ``envs`` for about ``seconds``: ``(robot-steps, wall seconds)``."""
+def cpu_seconds(envs: gym.vector.VectorEnv) -> float:
+    """CPU seconds so far of this process and of the vector env's worker processes (if any)."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    total = time.process_time()
+    for process in getattr(envs, "processes", ()):
+        with open(f"/proc/{process.pid}/stat") as f:  # utime and stime, in clock ticks
+            fields = f.read().rsplit(")", 1)[1].split()
+        total += (int(fields[11]) + int(fields[12])) / ticks
+    return total
+
+
+def run(envs: gym.vector.VectorEnv, seconds: float, rng: np.random.Generator) -> np.ndarray:
+    """Random actions on ``envs`` for about ``seconds``: robot-steps, wall and CPU seconds."""
     k, n = envs.num_envs, envs.single_action_space.n
-    ticks, t0 = 0, time.perf_counter()
+    ticks, t0, cpu0 = 0, time.perf_counter(), cpu_seconds(envs)
     while (wall := time.perf_counter() - t0) < seconds:
         envs.step(rng.integers(0, n, k))
         ticks += 1
-    return ticks * k, wall
+    return np.array([ticks * k, wall, cpu_seconds(envs) - cpu0])
 
 
-def measure(arena: str, copies: dict[str, int], seconds: float) -> dict[str, float]:
-    """Robot-steps/s of every variant, ``copies[mode]`` copies each, in interleaved slices."""
+def measure(arena: str, copies: dict[str, int], seconds: float) -> dict[str, np.ndarray]:
+    """Robot-steps, wall and CPU seconds of each variant (``copies[mode]`` copies), all slices."""
     envs = {mode: make(arena, mode, k) for mode, k in copies.items()}
-    done = dict.fromkeys(envs, (0, 0.0))
+    done = {mode: np.zeros(3) for mode in envs}
     rng = np.random.default_rng(1)
     try:
         for _ in range(SLICES):
             for mode, env in envs.items():
-                steps, wall = run(env, seconds / SLICES, rng)
-                done[mode] = (done[mode][0] + steps, done[mode][1] + wall)
+                done[mode] += run(env, seconds / SLICES, rng)
     finally:
         for env in envs.values():
             env.close()
-    return {mode: steps / wall for mode, (steps, wall) in done.items()}
+    return done
 
 
-def report(rates: dict[str, float], copies: dict[str, int]) -> str:
-    """A Markdown table: copies, robot-steps/s, and the vector env's ratio to each variant."""
-    lines = ["| variant | copies | robot-steps/s | vector env x |", "|---|---|---|---|"]
-    for mode, rate in rates.items():
-        ratio = rates["vector"] / rate
-        lines.append(f"| {mode} | {copies[mode]} | {rate:,.0f} | {ratio:.2f}x |")
+def report(done: dict[str, np.ndarray], copies: dict[str, int]) -> str:
+    """A Markdown table: robot-steps per wall and per CPU second, the vector env's ratios."""
+    wall = {mode: steps / w for mode, (steps, w, _) in done.items()}
+    cpu = {mode: steps / c for mode, (steps, _, c) in done.items()}
+    lines = [
+        "| variant | copies | robot-steps/s | vector env x "
+        "| robot-steps per CPU s | vector env x |",
+        "|---|---|---|---|---|---|",
+    ]
+    for mode in done:
+        lines.append(
+            f"| {mode} | {copies[mode]} | {wall[mode]:,.0f} | {wall['vector'] / wall[mode]:.2f}x "
+            f"| {cpu[mode]:,.0f} | {cpu['vector'] / cpu[mode]:.2f}x |"
+        )
     return "\n".join(lines)
 
 
 def main(arena: str, copies: int, async_envs: int, seconds: float) -> None:
     """Measure the three variants and print the table, with the machine's load."""
     counts = {"vector": copies, "sync": copies, "async": async_envs}
-    rates = measure(arena, counts, seconds)
+    done = measure(arena, counts, seconds)
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
     print(f"arena {arena}, random actions, ray threads 1, {SLICES} slices of each variant")
     print(f"load average {load}\n")
-    print(report(rates, counts))
+    print(report(done, counts))
