@@ -47,18 +47,18 @@ verdict:
   t5_margin: 0.01            # (c) t5 <= t5(floor) + this in every arena
   # (d) per agent, calibrated on the floor of the calibration seeds below (docs/skills.md,
   # "Calibrated margins"): the 95 % quantile over 200 resampled 3-seed studies of the floor's
-  # largest |90 % CI end| (success, return) and of its worst unit's loss. Derived 2026-12-18
-  # by python -m pipeline.factors factors=[calibrate] from 18 floor units per agent
-  # (tabular: 0.0927, 0.820, 0.275; DQN: 0.0299, 0.862, 0.086), rounded up
+  # largest |90 % CI end| (success, return) and of its worst unit's loss. Derived 2026-12-21
+  # by python -m pipeline.factors factors=[calibrate] from 60 floor units per agent (seeds
+  # 5-9; tabular: 0.072, 1.29, 0.275; DQN: 0.036, 0.88, 0.016), rounded up
   margins:
     qlearning:
-      success_margin: 0.093  # 90 % CI of the pooled paired success difference within +-this
-      return_margin: 0.82    # ... and of the discounted return within +-this
+      success_margin: 0.072  # 90 % CI of the pooled paired success difference within +-this
+      return_margin: 1.29    # ... and of the discounted return within +-this
       unit_loss: 0.275       # no unit loses more success than this
     dqn:
-      success_margin: 0.03
-      return_margin: 0.87
-      unit_loss: 0.086
+      success_margin: 0.036
+      return_margin: 0.88
+      unit_loss: 0.016
   replicates: 2000           # bootstrap replicates
   seed: 0                    # bootstrap RNG
 
