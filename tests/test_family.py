@@ -22,7 +22,7 @@ from pipeline.design.reach import unreachable
 from pipeline.design.suite import draw_params
 
 REPO = Path(__file__).resolve().parents[1]
-FAMILIES = ["obstacles", "wall_hole", "corridor", "obstacles_wall"]
+FAMILIES = ["obstacles", "wall_hole", "corridor", "obstacles_wall", "gauntlet"]
 RADIUS, K_MIN = 0.1, 0.2  # conf/robot/default.yaml, conf/rf/universal.yaml
 
 

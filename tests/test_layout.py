@@ -10,7 +10,7 @@ from pipeline.arena.episodes import make_arena_batch
 from pipeline.arena.layout import LayoutError, load_layout, parse_layout, validate_layout
 from pipeline.core.config import load_group
 
-SHIPPED = ["obstacles", "wall_hole", "corridor", "open", "designed-heldout"]
+SHIPPED = ["obstacles", "wall_hole", "corridor", "open", "designed-heldout", "gauntlet"]
 SHIPPED += [  # the family samples that docs/order.md orders with the paper arenas
     "sample-obstacles-3",
     "sample-wall_hole-1",

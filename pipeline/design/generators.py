@@ -108,17 +108,24 @@ def wall_hole(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
     return (), walls, _light_beside(fixed, boundary, hole + p["light_offset"])
 
 
-def corridor(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
-    """A funnel into a straight corridor closed at ``end_y``, the light inside it (Fig. 1c).
+def funnel_corridor(
+    boundary: tuple[float, ...],
+    mid: float,
+    p: Params,
+    end: float,
+    floor: float,
+    thickness: float,
+) -> tuple[Wall, ...]:
+    """A funnel into a straight corridor on the axis ``x = mid``, closed at ``end``.
 
-    The corridor is ``width`` wide between its walls' centre lines and ``length`` long; each
-    funnel wall runs from the corridor's mouth down and out at ``funnel_angle`` degrees from
-    the horizontal until it meets the boundary's side or the height ``funnel_floor``.
+    The corridor is ``p["width"]`` wide between its walls' centre lines and ``p["length"]``
+    long; each funnel wall runs from the corridor's mouth down and out at
+    ``p["funnel_angle"]`` degrees from the horizontal until it meets the boundary's side or
+    the height ``floor``.
     """
-    fixed, (xmin, _, xmax, _) = cfg["fixed"], cfg["boundary"]
-    t, end = float(fixed["thickness"]), float(fixed["end_y"])
-    mid, half, mouth = (xmin + xmax) / 2, p["width"] / 2, end - p["length"]
-    slope, floor = np.tan(np.radians(p["funnel_angle"])), float(fixed["funnel_floor"])
+    xmin, _, xmax, _ = boundary
+    t, half, mouth = thickness, p["width"] / 2, end - p["length"]
+    slope = np.tan(np.radians(p["funnel_angle"]))
     walls = []
     for side, edge in ((-1, xmin), (1, xmax)):
         corner = (mid + side * half, mouth)
@@ -128,7 +135,20 @@ def corridor(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
             walls.append(Wall(foot, corner, t))
     walls += [Wall((mid + side * half, mouth), (mid + side * half, end), t) for side in (-1, 1)]
     walls.append(Wall((mid - half - t / 2, end), (mid + half + t / 2, end), t))
-    return (), tuple(walls), (mid, end - float(fixed["light_depth"]))
+    return tuple(walls)
+
+
+def corridor(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
+    """A funnel into a straight corridor closed at ``end_y``, the light inside it (Fig. 1c).
+
+    The walls are :func:`funnel_corridor`'s on the boundary's middle, stopping at
+    ``funnel_floor``.
+    """
+    fixed, boundary = cfg["fixed"], tuple(cfg["boundary"])
+    mid, end = (boundary[0] + boundary[2]) / 2, float(fixed["end_y"])
+    t, floor = float(fixed["thickness"]), float(fixed["funnel_floor"])
+    walls = funnel_corridor(boundary, mid, p, end, floor, t)
+    return (), walls, (mid, end - float(fixed["light_depth"]))
 
 
 def obstacles_wall(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
@@ -142,9 +162,30 @@ def obstacles_wall(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
     return cylinders, walls, light
 
 
+def gauntlet(cfg: Family, p: Params, rng: np.random.Generator) -> Built:
+    """All three skills in a row: a cylinder field, a wall with a hole, then a corridor.
+
+    From the start band up: the lattice's rows between ``field_y0`` and ``field_gap`` below
+    the wall at ``wall_y``; the wall's hole ``hole_width`` wide at ``hole_offset`` from the
+    middle; above it, ``funnel_gap`` higher, the feet of a funnel into a corridor on the
+    boundary's middle, closed at ``end_y``, with the light ``light_depth`` before its end.
+    """
+    fixed, boundary = cfg["fixed"], tuple(cfg["boundary"])
+    t, end = float(fixed["thickness"]), float(fixed["end_y"])
+    mid = (boundary[0] + boundary[2]) / 2
+    light = (mid, end - float(fixed["light_depth"]))
+    floor = p["wall_y"] + float(fixed["funnel_gap"])
+    walls, _ = wall_with_hole(boundary, p["wall_y"], p["hole_width"], p["hole_offset"], t)
+    walls += funnel_corridor(boundary, mid, p, end, floor, t)
+    top = p["wall_y"] - float(fixed["field_gap"])
+    cylinders = cylinder_field(fixed, p, rng, light, (float(fixed["field_y0"]), top))
+    return cylinders, walls, light
+
+
 GENERATORS: dict[str, Generator] = {
     "obstacles": obstacles,
     "wall_hole": wall_hole,
     "corridor": corridor,
     "obstacles_wall": obstacles_wall,
+    "gauntlet": gauntlet,
 }
