@@ -5,12 +5,14 @@
   within each arena and starts within each seed (arenas weigh equally).
 * :func:`shared_start_bootstrap`: the same when every seed of an arena is measured on the
   same starts: a replicate resamples the seeds and, once for all of them, the starts.
+* :func:`seed_bootstrap`: CI of any statistic of per-seed values paired by seed (seeds
+  resampled together across the samples, e.g. a ratio of two learners' means).
 * :func:`spearman_ci`: Spearman's rank correlation with a bootstrap CI over the pairs.
 * :func:`iqm` and :func:`stratified_bootstrap_iqm`: the interquartile mean over units and
   its CI with units resampled within their arena (as rliable does for runs within tasks).
 """
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from math import comb
 
 import numpy as np
@@ -154,3 +156,30 @@ def spearman_ci(
     alpha = (1 - level) / 2
     lo, hi = np.quantile(stats, [alpha, 1 - alpha]) if stats else (np.nan, np.nan)
     return rho, float(lo), float(hi)
+
+
+def seed_bootstrap(
+    stat: Callable[..., float],
+    samples: Sequence[np.ndarray],
+    rng: np.random.Generator,
+    replicates: int,
+    level: float,
+) -> tuple[float, float, float]:
+    """``(stat, lo, hi)``: ``stat(*samples)`` and its ``level`` percentile CI over seeds.
+
+    Every sample holds one value per seed, in the same seed order; a replicate draws the
+    seeds with replacement once and takes the same draw from every sample (paired).
+
+    Raises:
+        ValueError: for samples of different lengths or none.
+
+    """
+    arrays = [np.asarray(x, dtype=np.float64) for x in samples]
+    n = {len(a) for a in arrays}
+    if len(n) != 1 or 0 in n:
+        raise ValueError(f"seed_bootstrap needs samples of one non-zero length, got {sorted(n)}")
+    idx = rng.integers(0, n.pop(), (replicates, len(arrays[0])))
+    stats = np.array([stat(*(a[i] for a in arrays)) for i in idx])
+    alpha = (1 - level) / 2
+    lo, hi = np.quantile(stats, [alpha, 1 - alpha])
+    return float(stat(*arrays)), float(lo), float(hi)

@@ -109,6 +109,8 @@ def suite_score(
     ``robot`` and ``rf`` must be those the policy was trained with (its meta);
     defaults: the ``conf/`` files. ``copies`` arena copies run at a time (the outcome
     does not depend on it); ``num_threads``: PyBullet's ray-batch threads (0: all cores).
+    A policy that keeps a state per arena copy (a high level running options) has a
+    ``bind(batch)`` method, and each layout's batch gets its own bound policy.
     """
     out = {}
     for layout, starts in zip(suite.layouts, suite.starts, strict=True):
@@ -116,7 +118,8 @@ def suite_score(
             arena_spec(layout, 1), min(copies, len(starts)), robot, rf, num_threads
         )
         try:
-            out[layout.name] = evaluate(batch, policy, starts, record=0).success
+            bound = policy.bind(batch) if hasattr(policy, "bind") else policy
+            out[layout.name] = evaluate(batch, bound, starts, record=0).success
         finally:
             batch.close()
     return out

@@ -26,6 +26,7 @@ DONE = {
     "extract": "metrics.json",
     "retrain": "metrics.json",
     "verify": "verify.json",
+    "score": "score.json",
 }
 #: Where a seed's artefacts of one stage are: seed -> root directory.
 Where = Callable[[int], Path]
@@ -33,25 +34,30 @@ Where = Callable[[int], Path]
 
 @dataclass(frozen=True)
 class Job:
-    """One stage run: ``python -m pipeline.stages.<stage> <args> out_dir=<out_dir>``."""
+    """One stage run: ``python -m pipeline.stages.<stage> <args> out_dir=<out_dir>``.
+
+    ``module``: another module to run instead (a command with its own jobs, such as
+    ``pipeline.hierarchy``); ``stage`` then only names the kind of job.
+    """
 
     stage: str
     args: tuple[str, ...]
     out_dir: Path
+    module: str = ""
 
     def command(self) -> list[str]:
         """The command line."""
         return [
             sys.executable,
             "-m",
-            f"pipeline.stages.{self.stage}",
+            self.module or f"pipeline.stages.{self.stage}",
             *self.args,
             f"out_dir={self.out_dir}",
         ]
 
     def done(self) -> bool:
         """Whether ``out_dir`` holds the stage's outputs already."""
-        return (self.out_dir / DONE[self.stage]).is_file()
+        return (self.out_dir / DONE.get(self.stage, "metrics.json")).is_file()
 
 
 def floors(seeds: Sequence[int]) -> dict[int, int]:

@@ -4,7 +4,7 @@ import numpy as np
 
 from pipeline.agents.learning import linear_schedule
 
-__all__ = ["epsilon_greedy", "greedy", "linear_schedule", "q_update"]
+__all__ = ["epsilon_greedy", "greedy", "linear_schedule", "q_update", "td_step"]
 
 
 def greedy(q_rows: np.ndarray) -> np.ndarray:
@@ -38,6 +38,14 @@ def q_update(
     state cannot blow the update up.
     """
     target = r + gamma * np.where(terminal, 0.0, q[s_next].max(axis=1))
+    td_step(q, s, a, target, alpha)
+
+
+def td_step(q: np.ndarray, s: np.ndarray, a: np.ndarray, target: np.ndarray, alpha: float) -> None:
+    """``Q(s,a) += alpha * mean(target - Q(s,a))`` over the batch's entries at each (s,a), in place.
+
+    Entries that share an (s, a) are averaged, not summed (see :func:`q_update`).
+    """
     td = target - q[s, a]
     flat = s * q.shape[1] + a
     keys, inverse = np.unique(flat, return_inverse=True)

@@ -1,0 +1,27 @@
+# Skills as options: python -m pipeline.hierarchy (docs/hierarchy.md). A high level learns,
+# under the universal RF, when to take a primitive action and when to hand over to an
+# option: one skill learned in one arena of the study, its initiation set S_skill, its
+# policy pi_M' (or pi_M), stopping when S_skill ends or after `cap` ticks. Baselines: flat
+# tabular Q-learning and the DQN from scratch (the train stage), at the same environment
+# steps (every tick an option takes counts), and every pi_M zero-shot.
+study_dir: artifacts          # the study's train and retrain artefacts (read only)
+out_dir: artifacts/hierarchy  # <out_dir>/<learner>/seed<s>/: one run per learner and seed
+report_dir: artifacts/hierarchy/report   # summary.json, hierarchy.md, figures
+arena: gauntlet               # conf/arena: where every learner is trained and judged
+suite: gauntlet               # conf/suite: the held-out layouts (final success)
+skill: near_obstacle          # every option's S_skill
+skill_arenas: [obstacles, wall_hole, corridor]   # one option per arena, in this order
+rule: paper                   # pi_M' of this exit rule (the study retrains paper and exit_value)
+cap: 100                      # ticks an option runs at most before the high level chooses again
+study_seeds: [0, 1, 2]        # learner seed s takes its options from study seed study_seeds[s mod 3]
+seeds: [0, 1, 2, 3, 4]        # the learners' seeds; every measure is paired by seed
+# options: pi_M' options, intra-option updates; options_smdp: the same with SMDP updates only;
+# options_pi_m: pi_M as the options' policies; flat_*: the train stage from scratch
+learners: [options, options_smdp, options_pi_m, flat_qlearning, flat_dqn]
+budget: 1000000               # environment steps per run (robot-steps over all K copies)
+eval_every: 100000            # a learning-curve point: greedy success on the seed's 100 validation starts
+threshold: 0.9                # steps to this greedy success (a run that never gets there: budget)
+eval: {seed: 12345, episodes: 200}   # the default layout's final evaluation starts (as the train stage's)
+jobs: 2                       # runs at a time
+stage_args: [tracking=off]    # given to every train-stage run
+bootstrap: {replicates: 4000, level: 0.9, seed: 0}

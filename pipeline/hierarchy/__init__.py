@@ -1,0 +1,1 @@
+"""Skills as options: a high level reusing the study's skills (``python -m pipeline.hierarchy``)."""

@@ -1,0 +1,113 @@
+"""``conf/hierarchy.yaml``: what the hierarchy measures, on which artefacts, at what budget."""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from omegaconf import OmegaConf
+
+from pipeline.core.config import CONF_DIR, known_options
+
+#: Every learner: name -> (how its high level is updated, whose policies its options run);
+#: the flat ones -> (None, the agent the train stage runs).
+LEARNERS: dict[str, tuple[str | None, str]] = {
+    "options": ("intra", "retrain"),
+    "options_smdp": ("smdp", "retrain"),
+    "options_pi_m": ("intra", "train"),
+    "flat_qlearning": (None, "qlearning"),
+    "flat_dqn": (None, "dqn"),
+}
+
+
+@dataclass
+class Eval:
+    """The default layout's final evaluation starts."""
+
+    seed: int
+    episodes: int
+
+
+@dataclass
+class Bootstrap:
+    """The seed bootstrap of every CI."""
+
+    replicates: int
+    level: float
+    seed: int
+
+
+@dataclass
+class HierarchySettings:
+    """``conf/hierarchy.yaml`` (its comments say what each key is)."""
+
+    study_dir: str
+    out_dir: str
+    report_dir: str
+    arena: str
+    suite: str
+    skill: str
+    skill_arenas: list[str]
+    rule: str
+    cap: int
+    study_seeds: list[int]
+    seeds: list[int]
+    learners: list[str]
+    budget: int
+    eval_every: int
+    threshold: float
+    eval: Eval
+    jobs: int
+    stage_args: list[str] = field(default_factory=list)
+    bootstrap: Bootstrap = field(default_factory=lambda: Bootstrap(4000, 0.9, 0))
+
+    def check(self) -> None:
+        """Refuse an unknown arena, suite, skill, learner or rule, or bad sizes (one line).
+
+        Raises:
+            ValueError: naming the key and what it may be.
+
+        """
+        for group, names in (
+            ("arena", [self.arena, *self.skill_arenas]),
+            ("suite", [self.suite]),
+            ("skill", [self.skill]),
+        ):
+            known = known_options(group)
+            bad = [n for n in names if n not in known]
+            if bad:
+                raise ValueError(
+                    f"unknown {group} {bad[0]!r}: conf/{group}/ has {', '.join(known)}"
+                )
+        bad = [n for n in self.learners if n not in LEARNERS]
+        if bad:
+            raise ValueError(f"unknown learner {bad[0]!r}: learners are {', '.join(LEARNERS)}")
+        if self.rule not in ("paper", "exit_value"):
+            raise ValueError(f"rule must be paper or exit_value (the study's), got {self.rule!r}")
+        if len(set(self.seeds)) != len(self.seeds) or not self.seeds or not self.study_seeds:
+            raise ValueError("seeds and study_seeds must be non-empty, seeds distinct")
+        if self.budget < 1 or not 0 < self.eval_every <= self.budget or self.cap < 1:
+            raise ValueError("budget >= 1, 0 < eval_every <= budget and cap >= 1 needed")
+        if self.jobs < 1:
+            raise ValueError("jobs must be >= 1")
+
+    def study_seed(self, seed: int) -> int:
+        """The study seed whose options the learner of ``seed`` runs."""
+        return self.study_seeds[seed % len(self.study_seeds)]
+
+    def run_dir(self, learner: str, seed: int) -> Path:
+        """One learner run's directory."""
+        return Path(self.out_dir) / learner / f"seed{seed}"
+
+
+def load_settings(
+    path: Path = CONF_DIR / "hierarchy.yaml", overrides: list[str] = ()
+) -> HierarchySettings:
+    """``conf/hierarchy.yaml`` with dotted ``KEY=VALUE`` overrides, typed and checked."""
+    node = OmegaConf.merge(
+        OmegaConf.structured(HierarchySettings),
+        OmegaConf.load(path),
+        OmegaConf.from_dotlist(list(overrides)),
+    )
+    settings: Any = OmegaConf.to_object(node)
+    settings.check()
+    return settings
