@@ -19,6 +19,7 @@ COMMANDS = {
     "design": ("pipeline.stages.design", "one candidate of the environment search (Optuna: -m)"),
     "design_report": ("pipeline.stages.design_report", "report a finished environment search"),
     "factors": ("pipeline.factors", "Hypothesis 2 factor by factor, on top of the study"),
+    "hierarchy": ("pipeline.hierarchy", "the study's skills as options, against flat learners"),
     "order": ("pipeline.transfer", "the partial order over any arenas, training what is missing"),
     "family": ("pipeline.design.family", "arena families: their parameters, sampled layouts"),
     "scoring": ("pipeline.design.scoring", "suite scores of trained policies, CI over seeds"),

@@ -25,8 +25,8 @@ def test_the_default_layout_is_the_shipped_arena():
 
 def test_a_layout_chains_a_field_a_wall_with_a_hole_and_a_corridor_before_the_light():
     layout = load_layout("gauntlet")
-    assert len(layout.cylinders) == 4
-    wall_y = 2.5
+    assert len(layout.cylinders) == 3
+    wall_y = 1.75
     below = [c for c in layout.cylinders if c.centre[1] < wall_y]
     assert len(below) == len(layout.cylinders)  # the field lies between the start and the wall
     pieces = [w for w in layout.walls if w.start[1] == w.end[1] == wall_y]
@@ -38,7 +38,7 @@ def test_a_layout_chains_a_field_a_wall_with_a_hole_and_a_corridor_before_the_li
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_same_seed_gives_the_same_layout_and_another_seed_moves_the_field(seed):
-    params = {"count": 5, "jitter": 0.1}
+    params = {"count": 3, "jitter": 0.1}
     a, b = sample_layout(FAMILY, params, seed), sample_layout(FAMILY, params, seed)
     assert a == b
     other = sample_layout(FAMILY, params, seed + 10)

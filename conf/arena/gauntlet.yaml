@@ -1,4 +1,4 @@
-# Sampled: family gauntlet, seed 0, params {'count': 4, 'radius': 0.2, 'spacing': 1.1, 'jitter': 0.05, 'wall_y': 2.5, 'hole_width': 0.6, 'hole_offset': -1.0, 'width': 0.6, 'length': 1.4, 'funnel_angle': 32.9}
+# Sampled: family gauntlet, seed 0, params {'count': 3, 'radius': 0.22, 'spacing': 1.1, 'jitter': 0.05, 'wall_y': 1.75, 'hole_width': 0.5, 'hole_offset': -0.95, 'width': 0.6, 'length': 1.2, 'funnel_angle': 32.9}
 # (python -m pipeline.design.family)
 name: gauntlet
 copies: 64
@@ -6,84 +6,80 @@ boundary:
 - 0.0
 - 0.0
 - 4.0
-- 5.6
+- 4.4
 light:
 - 2.0
-- 5.2
+- 4.0
 start:
   x:
   - 0.4
   - 3.6
   y:
-  - 0.3
-  - 0.7
+  - 0.2
+  - 0.5
   yaw:
   - -3.14159
   - 3.14159
 cylinders:
 - centre:
+  - 0.8540973523936194
+  - 0.9016527635528528
+  radius: 0.22
+- centre:
   - 2.0313270239200274
-  - 1.241275557727772
-  radius: 0.2
+  - 0.9912755577277721
+  radius: 0.22
 - centre:
   - 3.110663577576718
-  - 1.2229496560984
-  radius: 0.2
-- centre:
-  - 1.454362499146542
-  - 2.0135072423787768
-  radius: 0.2
-- centre:
-  - 2.581585355412153
-  - 1.920273850017015
-  radius: 0.2
+  - 0.9729496560983998
+  radius: 0.22
 walls:
 - start:
   - 0.0
-  - 2.5
+  - 1.75
   end:
-  - 0.7
-  - 2.5
+  - 0.8
+  - 1.75
   thickness: 0.1
 - start:
   - 1.3
-  - 2.5
+  - 1.75
   end:
   - 4.0
-  - 2.5
+  - 1.75
   thickness: 0.1
 - start:
-  - 0.0
-  - 3.000220678523151
+  - 0.15423534812680462
+  - 2.1
   end:
   - 1.7
-  - 4.1
+  - 3.0999999999999996
   thickness: 0.1
 - start:
-  - 4.0
-  - 3.000220678523151
+  - 3.8457646518731954
+  - 2.1
   end:
   - 2.3
-  - 4.1
+  - 3.0999999999999996
   thickness: 0.1
 - start:
   - 1.7
-  - 4.1
+  - 3.0999999999999996
   end:
   - 1.7
-  - 5.5
+  - 4.3
   thickness: 0.1
 - start:
   - 2.3
-  - 4.1
+  - 3.0999999999999996
   end:
   - 2.3
-  - 5.5
+  - 4.3
   thickness: 0.1
 - start:
   - 1.65
-  - 5.5
+  - 4.3
   end:
   - 2.3499999999999996
-  - 5.5
+  - 4.3
   thickness: 0.1
