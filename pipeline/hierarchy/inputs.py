@@ -54,7 +54,12 @@ def agent_config(s: HierarchySettings) -> QLearningConfig:
     """The tabular agent's settings at the hierarchy's budget and curve interval."""
     agent = registry.get(OPTION_AGENT)
     spec = load_group("agent", OPTION_AGENT)
-    spec.update(total_steps=s.budget, select_every_steps=s.eval_every, log_every_steps=s.eval_every)
+    spec.update(
+        total_steps=s.budget,
+        select_every_steps=s.eval_every,
+        log_every_steps=s.eval_every,
+        select_episodes=s.validation,
+    )
     return agent.config(spec)
 
 

@@ -131,6 +131,7 @@ def plan(s: HierarchySettings, forwarded: list[str]) -> list[list[Job]]:
                     f"agent.total_steps={s.budget}",
                     f"agent.select_every_steps={s.eval_every}",
                     f"agent.log_every_steps={s.eval_every}",
+                    f"agent.select_episodes={s.validation}",
                     f"eval.seed={s.eval.seed}",
                     f"eval.episodes={s.eval.episodes}",
                     *s.stage_args,

@@ -54,6 +54,7 @@ class HierarchySettings:
     learners: list[str]
     budget: int
     eval_every: int
+    validation: int
     threshold: float
     eval: Eval
     jobs: int
@@ -87,6 +88,8 @@ class HierarchySettings:
             raise ValueError("seeds and study_seeds must be non-empty, seeds distinct")
         if self.budget < 1 or not 0 < self.eval_every <= self.budget or self.cap < 1:
             raise ValueError("budget >= 1, 0 < eval_every <= budget and cap >= 1 needed")
+        if self.validation < 1 or self.eval.episodes < 1:
+            raise ValueError("validation >= 1 and eval.episodes >= 1 starts needed")
         if self.jobs < 1:
             raise ValueError("jobs must be >= 1")
 
