@@ -18,9 +18,9 @@ seeds: [0, 1, 2, 3, 4]        # the learners' seeds; every measure is paired by 
 # options: pi_M' options, intra-option updates; options_smdp: the same with SMDP updates only;
 # options_pi_m: pi_M as the options' policies; flat_*: the train stage from scratch
 learners: [options, flat_qlearning, flat_dqn]
-budget: 300000                # environment steps per run (robot-steps over all K copies)
-eval_every: 30000             # a learning-curve point: greedy success on the seed's validation starts ...
-validation: 50                # ... this many, the first draw of the seed (every learner selects on them)
+budget: 150000                # environment steps per run (robot-steps over all K copies)
+eval_every: 25000             # a learning-curve point: greedy success on the seed's validation starts ...
+validation: 40                # ... this many, the first draw of the seed (every learner selects on them)
 threshold: 0.9                # steps to this greedy success (a run that never gets there: budget)
 eval: {seed: 12345, episodes: 100}   # the default layout's final evaluation starts (the train stage's seed)
 jobs: 2                       # runs at a time

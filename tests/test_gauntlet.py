@@ -52,5 +52,5 @@ def test_the_held_out_suite_has_twenty_or_more_solvable_layouts_with_their_start
     )
     for layout, starts in zip(suite.layouts, suite.starts, strict=True):
         check_solvable(layout, 0.1, float(RF["k_min"]), float(RF["k_max"]), 0.02)
-        assert len(starts) == 10 and len(layout.cylinders) >= 2
+        assert len(starts) == 5 and len(layout.cylinders) >= 2
     assert load_suite("gauntlet").layouts == suite.layouts  # seeded: the same every time

@@ -152,6 +152,19 @@ def load_group(group: str, name: str) -> dict[str, Any]:
     return spec
 
 
+def load_settings_file(schema: type, path: Path, overrides: Sequence[str] = ()) -> Any:
+    """A command's settings file typed by the dataclass ``schema``, dotted ``KEY=VALUE`` on top.
+
+    The result's ``check()`` refuses bad values (one-line ``ValueError``).
+    """
+    node = OmegaConf.merge(
+        OmegaConf.structured(schema), OmegaConf.load(path), OmegaConf.from_dotlist(list(overrides))
+    )
+    settings: Any = OmegaConf.to_object(node)
+    settings.check()
+    return settings
+
+
 def container(node: Any) -> Any:
     """A resolved plain-Python copy of a config node."""
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node

@@ -2,11 +2,8 @@
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
-from omegaconf import OmegaConf
-
-from pipeline.core.config import CONF_DIR, known_options
+from pipeline.core.config import CONF_DIR, known_options, load_settings_file
 
 #: Every factor, in the order they run (calibrate first: its margins judge the others).
 FACTORS = ("calibrate", "commit", "oracle_rf", "budget4", "resolution", "return_to_go", "distance")
@@ -110,11 +107,4 @@ def load_settings(
     path: Path = CONF_DIR / "factors.yaml", overrides: list[str] = ()
 ) -> FactorsSettings:
     """``conf/factors.yaml`` with dotted ``KEY=VALUE`` overrides, typed and checked."""
-    node = OmegaConf.merge(
-        OmegaConf.structured(FactorsSettings),
-        OmegaConf.load(path),
-        OmegaConf.from_dotlist(list(overrides)),
-    )
-    settings: Any = OmegaConf.to_object(node)
-    settings.check()
-    return settings
+    return load_settings_file(FactorsSettings, path, overrides)

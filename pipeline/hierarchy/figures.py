@@ -61,7 +61,7 @@ def choice_map_figure(
     for g, label in enumerate(labels):
         mine = top == g
         if mine.any():
-            ax.scatter(*xy[mine].T, s=(cell * 40) ** 2, marker="s", c=colours[g % len(colours)],
+            ax.scatter(*xy[mine].T, s=(cell * 75) ** 2, marker="s", c=colours[g % len(colours)],
                        label=f"{label} ({mine.mean():.0%})", lw=0)  # fmt: skip
     draw_layout(ax, batch.layout, batch.rf.k_min)
     ax.set_title(title, fontsize=9)

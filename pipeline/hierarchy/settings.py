@@ -2,11 +2,8 @@
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
-from omegaconf import OmegaConf
-
-from pipeline.core.config import CONF_DIR, known_options
+from pipeline.core.config import CONF_DIR, known_options, load_settings_file
 
 #: Every learner: name -> (how its high level is updated, whose policies its options run);
 #: the flat ones -> (None, the agent the train stage runs).
@@ -106,11 +103,4 @@ def load_settings(
     path: Path = CONF_DIR / "hierarchy.yaml", overrides: list[str] = ()
 ) -> HierarchySettings:
     """``conf/hierarchy.yaml`` with dotted ``KEY=VALUE`` overrides, typed and checked."""
-    node = OmegaConf.merge(
-        OmegaConf.structured(HierarchySettings),
-        OmegaConf.load(path),
-        OmegaConf.from_dotlist(list(overrides)),
-    )
-    settings: Any = OmegaConf.to_object(node)
-    settings.check()
-    return settings
+    return load_settings_file(HierarchySettings, path, overrides)
