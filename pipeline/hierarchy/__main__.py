@@ -7,7 +7,8 @@ directory holds its outputs already), scores them on the held-out suite, and wri
 ``report_dir``: ``summary.json`` (``hierarchy/<arena>/...`` keys), ``hierarchy.md`` (the
 table), ``curves.png`` and ``choices.png`` (which choice the greedy high level of seed 0
 makes where). Missing study artefacts or bad settings are refused in one line before any
-work. ``learn`` and ``score`` run one job (what the command starts).
+work. ``learn`` and ``score`` run one job (what the command starts); ``report`` only
+summarises the runs finished so far.
 """
 
 import logging
@@ -62,7 +63,7 @@ def figures(s: HierarchySettings, runs: dict) -> None:
     curves = {name: [(r.steps, r.success) for r in rs] for name, rs in runs.items()}
     title = f"{s.arena}: greedy success, {len(s.seeds)} seeds (thin) and their mean"
     save_figure(report / "curves.png", curves_figure(curves, s.threshold, title))
-    if "options" not in runs:
+    if not runs.get("options"):
         return
     seed = s.seeds[0]
     _, data = load_npz(s.run_dir("options", seed) / "q_high.npz")
@@ -85,16 +86,19 @@ def main(argv: list[str]) -> None:
     if argv and argv[0] in ("learn", "score"):
         job(argv[0], argv[1:])
         return
+    report_only = bool(argv) and argv[0] == "report"
+    argv = argv[1:] if report_only else argv
     s = settings_or_exit(argv)
     from pipeline.hierarchy.report import summarise, table
     from pipeline.hierarchy.runs import plan
 
     t0 = time.monotonic()
-    waves = plan(s, argv)
-    run_waves(waves, s.jobs, Path(s.out_dir) / "logs")
+    if not report_only:
+        run_waves(plan(s, argv), s.jobs, Path(s.out_dir) / "logs")
     wall = time.monotonic() - t0
     summary, runs = summarise(s)
-    summary[f"hierarchy/{s.arena}/wall_s"] = wall
+    if not report_only:
+        summary[f"hierarchy/{s.arena}/wall_s"] = wall
     report = Path(s.report_dir)
     save_json(report / "summary.json", summary)
     save_text(report / "hierarchy.md", table(s, summary) + "\n")

@@ -31,6 +31,7 @@ _CURVE = {
 class Run:
     """One finished run's measures."""
 
+    seed: int
     steps: np.ndarray
     success: np.ndarray
     steps_to: float
@@ -52,15 +53,23 @@ def read_curve(path: Path, column: str) -> tuple[np.ndarray, np.ndarray]:
     return steps[keep], success[keep]
 
 
-def read_run(s: HierarchySettings, learner: str, seed: int) -> Run:
-    """The measures of one run from its directory."""
+def read_run(s: HierarchySettings, learner: str, seed: int) -> Run | None:
+    """The measures of one run from its directory; None while it has not finished.
+
+    A run not scored on the held-out suite yet has ``held_out`` NaN.
+    """
     out = s.run_dir(learner, seed)
     name, column = _CURVE["flat" if LEARNERS[learner][0] is None else "options"]
+    if not (out / "metrics.json").is_file():
+        return None
     steps, success = read_curve(out / name, column)
     metrics = load_json(out / "metrics.json")
-    score = load_json(out / "score.json")
-    held = float(np.mean(np.concatenate([np.asarray(v, float) for v in score.values()])))
+    held = float("nan")
+    if (out / "score.json").is_file():
+        score = load_json(out / "score.json")
+        held = float(np.mean(np.concatenate([np.asarray(v, float) for v in score.values()])))
     return Run(
+        seed,
         steps,
         success,
         steps_to(steps, success, s.threshold, s.budget),
@@ -72,16 +81,23 @@ def read_run(s: HierarchySettings, learner: str, seed: int) -> Run:
 
 
 def ci(s: HierarchySettings, values: Sequence[float], seed_offset: int = 0) -> tuple[float, ...]:
-    """Mean over seeds and its bootstrap CI."""
+    """Mean over seeds and its bootstrap CI (NaN for no value)."""
+    values = np.asarray(values, dtype=np.float64)
+    values = values[~np.isnan(values)]
+    if not len(values):
+        return (float("nan"),) * 3
     rng = np.random.default_rng([s.bootstrap.seed, seed_offset])
-    return seed_bootstrap(
-        np.mean, [np.asarray(values)], rng, s.bootstrap.replicates, s.bootstrap.level
-    )
+    return seed_bootstrap(np.mean, [values], rng, s.bootstrap.replicates, s.bootstrap.level)
 
 
 def summarise(s: HierarchySettings) -> tuple[dict[str, Any], dict[str, list[Run]]]:
-    """``hierarchy/<arena>/...`` summary keys and every run's measures."""
-    runs = {name: [read_run(s, name, seed) for seed in s.seeds] for name in s.learners}
+    """``hierarchy/<arena>/...`` summary keys and the measures of every finished run.
+
+    ``<learner>/seeds`` counts its finished runs (``held_out_seeds`` those scored on the
+    suite); the speed-up pairs the seeds both learners have finished.
+    """
+    found = {name: [read_run(s, name, seed) for seed in s.seeds] for name in s.learners}
+    runs = {name: [r for r in rs if r is not None] for name, rs in found.items()}
     prefix, out = f"hierarchy/{s.arena}", {}
     for i, (name, rs) in enumerate(runs.items()):
         key = f"{prefix}/{name}"
@@ -96,45 +112,67 @@ def summarise(s: HierarchySettings) -> tuple[dict[str, Any], dict[str, list[Run]
             if what != "auc":
                 out[f"{key}/{what}_lo"], out[f"{key}/{what}_hi"] = lo, hi
         out[f"{key}/seeds"] = len(rs)
-    if "options" in runs and "flat_qlearning" in runs:
-        flat = [r.steps_to for r in runs["flat_qlearning"]]
-        opts = [r.steps_to for r in runs["options"]]
-        rng = np.random.default_rng([s.bootstrap.seed, 99])
-        ratio = seed_bootstrap(
-            ratio_of_means, [flat, opts], rng, s.bootstrap.replicates, s.bootstrap.level
-        )
-        out[f"{prefix}/speedup"], out[f"{prefix}/speedup_lo"], out[f"{prefix}/speedup_hi"] = ratio
+        out[f"{key}/held_out_seeds"] = int(sum(not np.isnan(r.held_out) for r in rs))
+    for name in ("flat_qlearning", "flat_dqn"):
+        pair = _paired(runs.get(name, []), runs.get("options", []))
+        if pair:
+            rng = np.random.default_rng([s.bootstrap.seed, 99])
+            r = seed_bootstrap(ratio_of_means, pair, rng, s.bootstrap.replicates, s.bootstrap.level)
+            tag = "speedup" if name == "flat_qlearning" else "speedup_dqn"
+            out[f"{prefix}/{tag}"], out[f"{prefix}/{tag}_lo"], out[f"{prefix}/{tag}_hi"] = r
+            out[f"{prefix}/{tag}_seeds"] = len(pair[0])
     for arena in s.skill_arenas:
         values = []
         for seed in sorted(set(s.study_seeds)):
-            score = load_json(Path(s.out_dir) / ZERO_SHOT / arena / f"seed{seed}" / "score.json")
-            values.append(float(np.mean(score["default"])))
-        out[f"{prefix}/zero_shot/{arena}"] = float(np.mean(values))
+            path = Path(s.out_dir) / ZERO_SHOT / arena / f"seed{seed}" / "score.json"
+            if path.is_file():
+                values.append(float(np.mean(load_json(path)["default"])))
+        if values:
+            out[f"{prefix}/zero_shot/{arena}"] = float(np.mean(values))
+            out[f"{prefix}/zero_shot/{arena}_seeds"] = len(values)
     return out, runs
 
 
+def _paired(flat: list[Run], opts: list[Run]) -> list[list[float]]:
+    """Steps to threshold of the seeds both have finished: ``[flat, options]`` (or [])."""
+    mine = {r.seed: r.steps_to for r in opts}
+    common = [r for r in flat if r.seed in mine]
+    if not common:
+        return []
+    return [[r.steps_to for r in common], [mine[r.seed] for r in common]]
+
+
 def table(s: HierarchySettings, summary: dict[str, Any]) -> str:
-    """The markdown table: learner x success, steps to threshold, AUC, held-out success."""
+    """The markdown table: learner x success, steps to threshold, AUC, held-out success.
+
+    A learner with no finished run is left out; seeds are the finished runs (held-out: the
+    scored ones).
+    """
     p = f"hierarchy/{s.arena}"
     level = f"{s.bootstrap.level:.0%}"
     lines = [
         f"| learner | success, default layout [{level} CI] | steps to {s.threshold} "
-        f"[{level} CI] | AUC | held-out success [{level} CI] | seeds |",
+        f"[{level} CI] | AUC | held-out success [{level} CI] | seeds (held-out) |",
         "|---|---|---|---|---|---|",
     ]
+
+    def cell(k: str, what: str, form: str) -> str:
+        v, lo, hi = (summary[f"{k}/{what}{t}"] for t in ("", "_lo", "_hi"))
+        return "–" if np.isnan(v) else f"{v:{form}} [{lo:{form}}, {hi:{form}}]"
+
     for name in s.learners:
         k = f"{p}/{name}"
+        if not summary.get(f"{k}/seeds"):
+            continue
         lines.append(
-            f"| {name} | {summary[f'{k}/success']:.3f} [{summary[f'{k}/success_lo']:.3f}, "
-            f"{summary[f'{k}/success_hi']:.3f}] | {summary[f'{k}/steps_to_0.9']:,.0f} "
-            f"[{summary[f'{k}/steps_to_0.9_lo']:,.0f}, {summary[f'{k}/steps_to_0.9_hi']:,.0f}] | "
-            f"{summary[f'{k}/auc']:.3f} | {summary[f'{k}/held_out']:.3f} "
-            f"[{summary[f'{k}/held_out_lo']:.3f}, {summary[f'{k}/held_out_hi']:.3f}] | "
-            f"{summary[f'{k}/seeds']} |"
+            f"| {name} | {cell(k, 'success', '.3f')} | {cell(k, 'steps_to_0.9', ',.0f')} | "
+            f"{summary[f'{k}/auc']:.3f} | {cell(k, 'held_out', '.3f')} | "
+            f"{summary[f'{k}/seeds']} ({summary[f'{k}/held_out_seeds']}) |"
         )
     for arena in s.skill_arenas:
-        lines.append(
-            f"| zero-shot pi_M of {arena} | {summary[f'{p}/zero_shot/{arena}']:.3f} | – | – | – "
-            f"| {len(set(s.study_seeds))} |"
-        )
+        if f"{p}/zero_shot/{arena}" in summary:
+            lines.append(
+                f"| zero-shot pi_M of {arena} | {summary[f'{p}/zero_shot/{arena}']:.3f} | – | – "
+                f"| – | {summary[f'{p}/zero_shot/{arena}_seeds']} |"
+            )
     return "\n".join(lines)
