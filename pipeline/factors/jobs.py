@@ -208,6 +208,8 @@ def run_waves(waves: Sequence[Sequence[Job]], parallel: int, logs: Path) -> None
         while queue or running:
             while queue and len(running) < parallel and not failed:
                 job = queue.pop(0)
+                if job.done():  # finished since the wave began (by another run of the command)
+                    continue
                 name = "-".join(job.out_dir.parts[-3:])
                 path = logs / f"{name}.log"
                 with path.open("w") as out:
