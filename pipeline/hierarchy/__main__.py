@@ -60,7 +60,7 @@ def figures(s: HierarchySettings, runs: dict) -> None:
     from pipeline.hierarchy.runs import high_level
 
     report = Path(s.report_dir)
-    curves = {name: [(r.steps, r.success) for r in rs] for name, rs in runs.items()}
+    curves = {name: [(r.steps, r.success) for r in rs] for name, rs in runs.items() if rs}
     title = f"{s.arena}: greedy success, {len(s.seeds)} seeds (thin) and their mean"
     save_figure(report / "curves.png", curves_figure(curves, s.threshold, title))
     if not runs.get("options"):
