@@ -14,7 +14,7 @@ from pipeline.core.config import load_group
 from pipeline.core.stats import seed_bootstrap
 from pipeline.hierarchy.__main__ import main
 from pipeline.hierarchy.learner import learn_options
-from pipeline.hierarchy.measures import auc, ratio_of_means, steps_to
+from pipeline.hierarchy.measures import auc, option_preference, ratio_of_means, steps_to
 from pipeline.hierarchy.options import NONE, Controller, Option
 from pipeline.hierarchy.smdp import (
     choices_available,
@@ -185,3 +185,14 @@ def test_a_missing_study_artefact_is_named_with_how_to_make_it(tmp_path):
     assert last.endswith("not found: run the study (dvc repro) or set study_dir= to where it "
                          "wrote its artefacts")  # fmt: skip
     assert not any(p.name != "none" for p in tmp_path.iterdir())
+
+
+def test_option_preference_compares_the_best_option_with_the_best_primitive_where_updated():
+    q = np.full((4, 4), 20.0)  # 3 primitives and one option; state 3 never updated
+    q[0] = [1.0, 2.0, 0.0, 5.0]  # the option leads by 3
+    q[1] = [4.0, 0.0, 0.0, 1.0]  # a primitive leads by 3
+    q[2] = [9.0, 9.0, 9.0, 9.0]  # outside the skill: not counted
+    in_skill = np.array([True, True, False, True])
+    share, gap = option_preference(q, in_skill, 3, 20.0)
+    assert share == 0.5 and gap == pytest.approx(0.0)
+    assert np.isnan(option_preference(q, np.zeros(4, bool), 3, 20.0)[0])

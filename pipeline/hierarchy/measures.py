@@ -32,3 +32,22 @@ def auc(steps: np.ndarray, success: np.ndarray, budget: int) -> float:
 def ratio_of_means(num: np.ndarray, den: np.ndarray) -> float:
     """``mean(num) / mean(den)`` (the speed-up of steps to threshold, paired by seed)."""
     return float(np.mean(num) / np.mean(den))
+
+
+def option_preference(
+    q: np.ndarray, in_skill: np.ndarray, n_actions: int, q_init: float
+) -> tuple[float, float]:
+    """How the high level's Q-table ranks its options against the primitives.
+
+    Over the skill states the run updated (a row no longer all ``q_init``):
+    ``(share, gap)``: the share whose greedy choice is an option, and the mean of the best
+    option's Q minus the best primitive's. NaN when the run updated no skill state.
+    """
+    rows = in_skill & np.any(q != q_init, axis=1)
+    if not rows.any():
+        return float("nan"), float("nan")
+    best_option = q[rows, n_actions:].max(axis=1)
+    best_primitive = q[rows, :n_actions].max(axis=1)
+    return float(np.mean(best_option > best_primitive)), float(
+        np.mean(best_option - best_primitive)
+    )

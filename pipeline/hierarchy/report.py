@@ -14,11 +14,16 @@ from typing import Any
 
 import numpy as np
 
-from pipeline.core.io import load_json
+from pipeline.agents import registry
+from pipeline.arena.robot import RobotSpec
+from pipeline.core.config import load_group
+from pipeline.core.io import load_json, load_npz
 from pipeline.core.stats import seed_bootstrap
-from pipeline.hierarchy.measures import auc, ratio_of_means, steps_to
+from pipeline.hierarchy.inputs import OPTION_AGENT, agent_config, skill_of
+from pipeline.hierarchy.measures import auc, option_preference, ratio_of_means, steps_to
 from pipeline.hierarchy.runs import ZERO_SHOT
 from pipeline.hierarchy.settings import LEARNERS, HierarchySettings
+from pipeline.skills.predicate import skill_states
 
 #: The curve column of each kind of run.
 _CURVE = {
@@ -113,6 +118,10 @@ def summarise(s: HierarchySettings) -> tuple[dict[str, Any], dict[str, list[Run]
                 out[f"{key}/{what}_lo"], out[f"{key}/{what}_hi"] = lo, hi
         out[f"{key}/seeds"] = len(rs)
         out[f"{key}/held_out_seeds"] = int(sum(not np.isnan(r.held_out) for r in rs))
+        if LEARNERS[name][0] is not None and rs:
+            prefs = np.array([preference(s, name, r.seed) for r in rs])
+            out[f"{key}/option_greedy_share"] = float(np.nanmean(prefs[:, 0]))
+            out[f"{key}/option_q_gap"] = float(np.nanmean(prefs[:, 1]))
     for name in ("flat_qlearning", "flat_dqn"):
         pair = _paired(runs.get(name, []), runs.get("options", []))
         if pair:
@@ -131,6 +140,16 @@ def summarise(s: HierarchySettings) -> tuple[dict[str, Any], dict[str, list[Run]
             out[f"{prefix}/zero_shot/{arena}"] = float(np.mean(values))
             out[f"{prefix}/zero_shot/{arena}_seeds"] = len(values)
     return out, runs
+
+
+def preference(s: HierarchySettings, learner: str, seed: int) -> tuple[float, float]:
+    """:func:`~pipeline.hierarchy.measures.option_preference` of one options run's Q-table."""
+    cfg = agent_config(s)
+    robot = RobotSpec.from_dict(load_group("robot", "default"))
+    disc = registry.get(OPTION_AGENT).states(cfg, robot.n_sensors)
+    _, data = load_npz(s.run_dir(learner, seed) / "q_high.npz")
+    in_skill = skill_states(skill_of(s, robot.n_sensors), disc)
+    return option_preference(data["q"], in_skill, robot.n_actions, cfg.q_init)
 
 
 def _paired(flat: list[Run], opts: list[Run]) -> list[list[float]]:
