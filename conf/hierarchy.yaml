@@ -15,9 +15,10 @@ rule: paper                   # pi_M' of this exit rule (the study retrains pape
 cap: 100                      # ticks an option runs at most before the high level chooses again
 study_seeds: [0, 1, 2]        # learner seed s takes its options from study seed study_seeds[s mod 3]
 seeds: [0, 1, 2, 3, 4]        # the learners' seeds; every measure is paired by seed
-# options: pi_M' options, intra-option updates; options_smdp: the same with SMDP updates only;
-# options_pi_m: pi_M as the options' policies; flat_*: the train stage from scratch
-learners: [options, flat_qlearning, flat_dqn]
+# options: pi_M' options, SMDP Q-learning; options_intra: the same with intra-option updates
+# (docs/hierarchy.md: they do worse); options_pi_m: pi_M as the options' policies;
+# flat_*: the train stage from scratch
+learners: [options, options_intra, flat_qlearning, flat_dqn]
 budget: 150000                # environment steps per run (robot-steps over all K copies)
 eval_every: 25000             # a learning-curve point: greedy success on the seed's validation starts ...
 validation: 40                # ... this many, the first draw of the seed (every learner selects on them)

@@ -8,9 +8,9 @@ from pipeline.core.config import CONF_DIR, known_options, load_settings_file
 #: Every learner: name -> (how its high level is updated, whose policies its options run);
 #: the flat ones -> (None, the agent the train stage runs).
 LEARNERS: dict[str, tuple[str | None, str]] = {
-    "options": ("intra", "retrain"),
-    "options_smdp": ("smdp", "retrain"),
-    "options_pi_m": ("intra", "train"),
+    "options": ("smdp", "retrain"),
+    "options_intra": ("intra", "retrain"),
+    "options_pi_m": ("smdp", "train"),
     "flat_qlearning": (None, "qlearning"),
     "flat_dqn": (None, "dqn"),
 }
