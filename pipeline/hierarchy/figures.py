@@ -50,12 +50,16 @@ def choice_map(
 def choice_map_figure(
     batch: ArenaBatch, xy: np.ndarray, share: np.ndarray, names: Sequence[str], title: str
 ) -> plt.Figure:
-    """Each grid point coloured by the choice most of its headings take (primitives as one)."""
+    """Each grid point coloured by the option most of its headings take, grey where none does.
+
+    A point counts for an option when the greedy high level picks some option at one or
+    more of its :data:`HEADINGS` headings; the colour is the option picked at most of them.
+    """
     n_prim = share.shape[1] - len(names)
-    groups = np.column_stack([share[:, :n_prim].sum(axis=1), share[:, n_prim:]])
-    labels = ["primitive action", *(f"option: {n}" for n in names)]
+    options = share[:, n_prim:]
+    labels = ["primitive actions only", *(f"option: {n}" for n in names)]
     colours = ["lightgrey", "tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange"]
-    top = np.argmax(groups, axis=1)
+    top = np.where(options.sum(axis=1) > 0, 1 + np.argmax(options, axis=1), 0)
     fig, ax = plt.subplots(figsize=(4.5, 5.8))
     cell = float(np.min(np.diff(np.unique(xy[:, 0])))) if len(np.unique(xy[:, 0])) > 1 else 0.1
     for g, label in enumerate(labels):
