@@ -5,6 +5,7 @@ import yaml
 from gymnasium.utils.env_checker import check_env
 
 from pipeline.arena.layout import LayoutError, load_layout
+from pipeline.core.config import CONF_DIR
 from pipeline.design.family import main as family_cli
 from pipeline.design.family_env import family_env
 
@@ -56,11 +57,14 @@ def test_the_family_id_makes_a_vector_env_of_its_layout():
     single.close()
 
 
+FAMILIES = sorted(p.stem for p in (CONF_DIR / "arena_family").glob("*.yaml"))
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({}, "urf/Family-v0 needs family=<name>, one of: corridor, obstacles, obstacles_wall"),
-        ({"family": "maze"}, "unknown arena_family 'maze'; known: corridor, obstacles"),
+        ({}, f"urf/Family-v0 needs family=<name>, one of: {', '.join(FAMILIES)}$"),
+        ({"family": "maze"}, f"unknown arena_family 'maze'; known: {', '.join(FAMILIES)}"),
         ({"family": "obstacles", "holes": 2}, r"family obstacles: unknown parameters \['holes'\]"),
         ({"family": "wall_hole", "hole_width": 2.0}, r"hole_width=2.0 must be within \[0.1, 1.5\]"),
     ],
