@@ -73,6 +73,9 @@ def make_clone(dest: Path) -> Path:
     (dest / "conf/experiment/smoke.yaml").write_text(
         "# @package _global_\n" + yaml.safe_dump(smoke)
     )
+    hierarchy = yaml.safe_load((dest / "conf/hierarchy.yaml").read_text())
+    hierarchy.update(size="smoke", skill_arenas=ARENAS)  # options of the smoke study's arenas
+    (dest / "conf/hierarchy.yaml").write_text(yaml.safe_dump(hierarchy))
     sh(dest, "git", "init", "-q")
     sh(dest, "git", "add", "-A")
     sh(dest, "git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "smoke study")
@@ -171,6 +174,59 @@ def test_repro_runs_every_stage_of_the_study_and_writes_the_report(clone, first_
     order = json.loads((clone / "artifacts/transfer/order.json").read_text())
     assert set(order) == set(AGENTS) and "## Which environment teaches what" in index
     assert order["dqn"]["arenas"] == ARENAS and order["dqn"]["seeds"] == len(SEEDS)
+
+
+HIERARCHY = ("options", "options_pi_m", "flat_qlearning", "flat_dqn")
+
+
+def test_the_hierarchy_is_a_pipeline_of_its_own_on_top_of_the_study(clone, first_repro):
+    assert "hierarchy" not in first_repro  # the study's `dvc repro` runs none of it
+    out = dvc(clone, "repro", "hierarchy/dvc.yaml")
+    ran = {line.split("'")[1] for line in out.splitlines() if line.startswith("Running stage")}
+    assert (
+        ran
+        == {  # and nothing of the study, which is up to date
+            *(f"hierarchy/dvc.yaml:options@{n}" for n in HIERARCHY[:2]),
+            *(f"hierarchy/dvc.yaml:flat@{n}" for n in HIERARCHY[2:]),
+            "hierarchy/dvc.yaml:zero_shot",
+            "hierarchy/dvc.yaml:report",
+        }
+    )
+    report = clone / "artifacts/hierarchy/report"
+    summary = json.loads((report / "summary.json").read_text())
+    for learner in HIERARCHY:  # every measure of every learner, whatever it learned
+        key = f"hierarchy/gauntlet/{learner}"
+        assert summary[f"{key}/seeds"] == summary[f"{key}/held_out_seeds"] == len(SEEDS)
+        for what in ("success", "steps_to_0.9", "held_out"):
+            assert summary[f"{key}/{what}_lo"] <= summary[f"{key}/{what}"]
+            assert summary[f"{key}/{what}"] <= summary[f"{key}/{what}_hi"]
+        assert 0 <= summary[f"{key}/auc"] <= 1 and summary[f"{key}/steps_to_0.9"] <= 6400
+    assert summary["hierarchy/gauntlet/speedup_seeds"] == len(SEEDS)
+    assert {k for k in summary if k.count("/zero_shot/") and not k.endswith("_seeds")} == {
+        f"hierarchy/gauntlet/zero_shot/{a}" for a in ARENAS
+    }
+    assert "| options |" in (report / "hierarchy.md").read_text()
+    assert (report / "curves.png").stat().st_size and (report / "choices.png").stat().st_size
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(f"sqlite:///{clone / 'mlflow.db'}")
+    (exp,) = client.search_experiments(filter_string="name = 'urf-hierarchy'")
+    runs = client.search_runs([exp.experiment_id], max_results=100)
+    (parent,) = [r for r in runs if r.data.tags.get("is_parent") == "true"]
+    assert parent.data.tags["sweep_id"] == "hierarchy-gauntlet"
+    children = [r for r in runs if r is not parent]
+    assert sorted((r.data.tags["agent"], r.data.tags["seed"]) for r in children) == sorted(
+        (n.removeprefix("flat_") if n.startswith("flat_") else n, str(s))
+        for n in HIERARCHY
+        for s in SEEDS
+    )
+    for r in children:  # each with its learning curve
+        assert r.info.status == "FINISHED"
+        assert r.data.tags["mlflow.parentRunId"] == parent.info.run_id
+        curve = client.get_metric_history(r.info.run_id, "train/greedy_success_rate")
+        assert len(curve) == 2  # a point every eval_every steps of the budget
+    again = dvc(clone, "repro", "hierarchy/dvc.yaml")
+    assert "Running stage" not in again
 
 
 def test_the_transfer_diagonal_repeats_each_policys_own_evaluation(clone, first_repro):

@@ -16,6 +16,7 @@ from pipeline.hierarchy.__main__ import main
 from pipeline.hierarchy.learner import learn_options
 from pipeline.hierarchy.measures import auc, option_preference, ratio_of_means, steps_to
 from pipeline.hierarchy.options import NONE, Controller, Option
+from pipeline.hierarchy.settings import ZERO_SHOT, load_settings, study_policies
 from pipeline.hierarchy.smdp import (
     choices_available,
     intra_option_update,
@@ -172,6 +173,35 @@ def test_the_command_refuses_bad_input_in_one_line_before_any_work(tmp_path, arg
     said = str(stopped.value.code)
     assert said.startswith(message) and "\n" not in said
     assert not (tmp_path / "out").exists() and not (tmp_path / "rep").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run"], "error: run LEARNER: no learner given; learners are options, "),
+        (["run", "tree_search"], "error: run LEARNER: unknown learner 'tree_search'; learners"),
+        (["run", "flat_dqn", "size=huge"], "error: unknown size 'huge': hierarchy.yaml has sizes "),
+    ],
+)
+def test_run_refuses_an_unknown_learner_or_size_in_one_line(tmp_path, args, message):
+    with pytest.raises(SystemExit) as stopped:
+        main([*args, f"out_dir={tmp_path}/out"])
+    said = str(stopped.value.code)
+    assert said.startswith(message) and "\n" not in said and not (tmp_path / "out").exists()
+
+
+def test_a_size_sets_its_values_and_an_override_wins_over_them():
+    smoke = load_settings(overrides=["size=smoke"])
+    assert (smoke.budget, smoke.seeds, smoke.suite) == (6400, [0, 1], "gauntlet-smoke")
+    assert load_settings(overrides=["size=smoke", "budget=9600"]).budget == 9600
+    assert load_settings().size == "full" and load_settings().suite == "gauntlet"
+
+
+def test_each_run_reads_only_the_study_artefacts_it_needs():
+    assert study_policies(["flat_qlearning", "flat_dqn"]) == set()  # from scratch
+    assert study_policies(["options"]) == {"retrain"}  # pi_M' as options
+    assert study_policies(["options_pi_m", ZERO_SHOT]) == {"train"}  # pi_M
+    assert study_policies([f"{ZERO_SHOT}/corridor"]) == {"train"}  # one zero-shot job
 
 
 def test_a_missing_study_artefact_is_named_with_how_to_make_it(tmp_path):

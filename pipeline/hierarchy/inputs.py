@@ -35,11 +35,14 @@ def option_model(s: HierarchySettings, arena: str, seed: int, policy: str) -> Pa
 def check_study(s: HierarchySettings, policies: set[str]) -> None:
     """Refuse missing study artefacts (one line naming the first and how to make it).
 
+    ``policies``: ``train`` (pi_M) and / or ``retrain`` (pi_M'), of every skill arena and
+    study seed.
+
     Raises:
-        FileNotFoundError: for the first option (or pi_M of the zero-shot runs) not there.
+        FileNotFoundError: for the first one not there.
 
     """
-    for policy in sorted(policies | {"train"}):
+    for policy in sorted(policies):
         for seed in sorted(set(s.study_seeds)):
             for arena in s.skill_arenas:
                 path = option_model(s, arena, seed, policy)

@@ -19,17 +19,12 @@ from pipeline.arena.robot import RobotSpec
 from pipeline.core.config import load_group
 from pipeline.core.io import load_json, load_npz
 from pipeline.core.stats import seed_bootstrap
+from pipeline.core.timings import CURVE, METRICS, load_metrics
 from pipeline.hierarchy.inputs import OPTION_AGENT, agent_config, skill_of
 from pipeline.hierarchy.measures import auc, option_preference, ratio_of_means, steps_to
-from pipeline.hierarchy.runs import ZERO_SHOT
-from pipeline.hierarchy.settings import LEARNERS, HierarchySettings
+from pipeline.hierarchy.runs import CURVE_COLUMN
+from pipeline.hierarchy.settings import LEARNERS, ZERO_SHOT, HierarchySettings
 from pipeline.skills.predicate import skill_states
-
-#: The curve column of each kind of run.
-_CURVE = {
-    "options": ("curve.csv", "success"),
-    "flat": ("learning_curve.csv", "train/greedy_success_rate"),
-}
 
 
 @dataclass
@@ -64,11 +59,10 @@ def read_run(s: HierarchySettings, learner: str, seed: int) -> Run | None:
     A run not scored on the held-out suite yet has ``held_out`` NaN.
     """
     out = s.run_dir(learner, seed)
-    name, column = _CURVE["flat" if LEARNERS[learner][0] is None else "options"]
-    if not (out / "metrics.json").is_file():
+    if not (out / METRICS).is_file():
         return None
-    steps, success = read_curve(out / name, column)
-    metrics = load_json(out / "metrics.json")
+    steps, success = read_curve(out / CURVE, CURVE_COLUMN)
+    metrics = load_metrics(out)
     held = float("nan")
     if (out / "score.json").is_file():
         score = load_json(out / "score.json")

@@ -1,7 +1,7 @@
 """The hierarchy's runs: one learner and seed trained, or one policy scored, each a job.
 
 * :func:`learn_run`: an options learner (:func:`~pipeline.hierarchy.learner.learn_options`)
-  in the configured arena; writes ``q_high.npz``, ``curve.csv`` and ``metrics.json``
+  in the configured arena; writes ``q_high.npz``, ``learning_curve.csv`` and ``metrics.json``
   (``eval/success_rate`` on the default layout's evaluation starts).
 * The flat learners are train-stage runs (:func:`plan`), at the same budget, curve interval
   and evaluation starts.
@@ -10,29 +10,35 @@
 """
 
 import logging
+from collections.abc import Sequence
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from omegaconf import OmegaConf
 
 from pipeline.agents import registry
 from pipeline.arena.episodes import ArenaBatch, make_arena_batch
 from pipeline.arena.evaluate import Policy, evaluate
 from pipeline.arena.robot import RobotSpec
 from pipeline.core.config import load_group
-from pipeline.core.io import load_npz, save_csv, save_json, save_npz
+from pipeline.core.io import load_npz, save_json, save_npz
 from pipeline.core.paths import train_dir
+from pipeline.core.timings import save_curve, save_metrics
 from pipeline.design.suite import load_suite, suite_score
 from pipeline.factors.jobs import Job
 from pipeline.hierarchy.inputs import OPTION_AGENT, agent_config, load_options
 from pipeline.hierarchy.learner import availability, learn_options
 from pipeline.hierarchy.options import HighLevelPolicy
-from pipeline.hierarchy.settings import LEARNERS, HierarchySettings
+from pipeline.hierarchy.settings import LEARNERS, ZERO_SHOT, HierarchySettings
 
 log = logging.getLogger(__name__)
 MODULE = "pipeline.hierarchy"
-#: The pseudo-learner of the zero-shot runs (``zero_shot/<skill arena>``).
-ZERO_SHOT = "zero_shot"
+#: What a flat learner's run is: the study's train stage.
+TRAIN_STAGE = "pipeline.stages.train"
+#: The greedy success column of ``learning_curve.csv``: the train stage's, in every run.
+CURVE_COLUMN = "train/greedy_success_rate"
 
 
 def eval_starts(s: HierarchySettings, batch: ArenaBatch) -> np.ndarray:
@@ -50,7 +56,19 @@ def high_level(s: HierarchySettings, learner: str, seed: int, q: np.ndarray) -> 
 
 
 def learn_run(s: HierarchySettings, learner: str, seed: int, out: Path) -> dict[str, float]:
-    """Train the options learner ``learner`` of ``seed`` and write its run into ``out``."""
+    """Train the options learner ``learner`` of ``seed`` and write its run into ``out``.
+
+    The run is an MLflow run (``s.tracking``) under the hierarchy's sweep, with the curve.
+    """
+    from pipeline.tracking import tracked_run
+
+    with tracked_run(tracking_config(s), run_config(s, learner, seed, out)) as tracker:
+        metrics = _learn(s, learner, seed, out)
+        tracker.log_outputs(out)
+    return metrics
+
+
+def _learn(s: HierarchySettings, learner: str, seed: int, out: Path) -> dict[str, float]:
     update, policy = LEARNERS[learner]
     agent, cfg = registry.get(OPTION_AGENT), agent_config(s)
     batch = make_arena_batch(s.arena, num_threads=1)
@@ -77,9 +95,35 @@ def learn_run(s: HierarchySettings, learner: str, seed: int, out: Path) -> dict[
     }
     meta = {"learner": learner, "seed": seed, "study_seed": s.study_seed(seed), "arena": s.arena}
     save_npz(out / "q_high.npz", meta, q=result.q)
-    save_csv(out / "curve.csv", [{"step": st, "success": v} for st, v in result.curve])
-    save_json(out / "metrics.json", metrics)
+    save_curve(out, [{"step": st, CURVE_COLUMN: v} for st, v in result.curve])
+    save_metrics(out, metrics)
     return metrics
+
+
+def sweep_id(s: HierarchySettings) -> str:
+    """The MLflow sweep every run of the hierarchy in ``s.arena`` belongs to."""
+    return f"hierarchy-{s.arena}"
+
+
+def tracking_config(s: HierarchySettings) -> dict[str, Any]:
+    """``conf/tracking/<s.tracking>.yaml`` in the hierarchy's experiment and sweep."""
+    node = {
+        **load_group("tracking", s.tracking),
+        "experiment": s.experiment,
+        "sweep_id": sweep_id(s),
+    }
+    return OmegaConf.to_container(OmegaConf.create(node), resolve=True)  # the store's URI
+
+
+def run_config(s: HierarchySettings, learner: str, seed: int, out: Path) -> dict[str, Any]:
+    """The settings of one options run as MLflow params (and its tags: arena, agent, seed)."""
+    return {
+        **asdict(s),
+        "arena": {"name": s.arena},
+        "agent": {"name": learner},
+        "seed": seed,
+        "out_dir": str(out),
+    }
 
 
 def choice_names(options: Any) -> list[str]:
@@ -116,41 +160,47 @@ def score_run(s: HierarchySettings, learner: str, seed: int, out: Path) -> dict[
     return score
 
 
-def plan(s: HierarchySettings, forwarded: list[str]) -> list[list[Job]]:
-    """The jobs: every learner and seed (and every zero-shot pi_M), then their suite scores."""
+def plan(s: HierarchySettings, forwarded: Sequence[str], names: Sequence[str]) -> list[list[Job]]:
+    """The jobs of ``names``: every seed's run, then its score on the held-out suite.
+
+    ``names``: learners of :data:`~pipeline.hierarchy.settings.LEARNERS`, or :data:`ZERO_SHOT`
+    (every pi_M of the study on the default layout, one job each).
+    """
     learn, score = [], []
-    for learner in s.learners:
+    for learner in (n for n in names if n != ZERO_SHOT):
         for seed in s.seeds:
             out = s.run_dir(learner, seed)
-            agent = LEARNERS[learner][1]
             if LEARNERS[learner][0] is None:
-                args = (
-                    f"arena={s.arena}",
-                    f"agent={agent}",
-                    f"seed={seed}",
-                    f"agent.total_steps={s.budget}",
-                    f"agent.select_every_steps={s.eval_every}",
-                    f"agent.log_every_steps={s.eval_every}",
-                    f"agent.select_episodes={s.validation}",
-                    f"eval.seed={s.eval.seed}",
-                    f"eval.episodes={s.eval.episodes}",
-                    *s.stage_args,
-                )
-                learn.append(Job("train", args, out))
+                args = flat_args(s, LEARNERS[learner][1], seed)
+                learn.append(Job("train", args, out, TRAIN_STAGE))
             else:
                 args = ("learn", f"learner={learner}", f"seed={seed}", *forwarded)
                 learn.append(Job("learn", args, out, MODULE))
-            score.append(
-                Job(
-                    "score",
-                    ("score", f"learner={learner}", f"seed={seed}", *forwarded),
-                    out,
-                    MODULE,
-                )
-            )
-    for arena in s.skill_arenas:
-        for seed in sorted(set(s.study_seeds)):
-            out = Path(s.out_dir) / ZERO_SHOT / arena / f"seed{seed}"
-            args = ("score", f"learner={ZERO_SHOT}/{arena}", f"seed={seed}", *forwarded)
-            learn.append(Job("score", args, out, MODULE))
+            args = ("score", f"learner={learner}", f"seed={seed}", *forwarded)
+            score.append(Job("score", args, out, MODULE))
+    if ZERO_SHOT in names:
+        for arena in s.skill_arenas:
+            for seed in sorted(set(s.study_seeds)):
+                out = Path(s.out_dir) / ZERO_SHOT / arena / f"seed{seed}"
+                args = ("score", f"learner={ZERO_SHOT}/{arena}", f"seed={seed}", *forwarded)
+                learn.append(Job("score", args, out, MODULE))
     return [learn, score]
+
+
+def flat_args(s: HierarchySettings, agent: str, seed: int) -> tuple[str, ...]:
+    """A flat learner's train-stage run at the hierarchy's budget, curve and starts."""
+    return (
+        f"arena={s.arena}",
+        f"agent={agent}",
+        f"seed={seed}",
+        f"agent.total_steps={s.budget}",
+        f"agent.select_every_steps={s.eval_every}",
+        f"agent.log_every_steps={s.eval_every}",
+        f"agent.select_episodes={s.validation}",
+        f"eval.seed={s.eval.seed}",
+        f"eval.episodes={s.eval.episodes}",
+        f"tracking={s.tracking}",
+        f"tracking.experiment={s.experiment}",
+        f"tracking.sweep_id={sweep_id(s)}",
+        *s.stage_args,
+    )

@@ -1,7 +1,12 @@
 """``conf/hierarchy.yaml``: what the hierarchy measures, on which artefacts, at what budget."""
 
+import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
+
+from omegaconf import OmegaConf
 
 from pipeline.core.config import CONF_DIR, known_options, load_settings_file
 
@@ -14,6 +19,18 @@ LEARNERS: dict[str, tuple[str | None, str]] = {
     "flat_qlearning": (None, "qlearning"),
     "flat_dqn": (None, "dqn"),
 }
+#: The pseudo-learner of the zero-shot runs: every pi_M of the study as it is
+#: (``zero_shot/<skill arena>``).
+ZERO_SHOT = "zero_shot"
+
+
+def study_policies(names: Sequence[str]) -> set[str]:
+    """The study's policies (``train``: pi_M, ``retrain``: pi_M') the runs of ``names`` read."""
+    return {
+        "train" if name.startswith(ZERO_SHOT) else LEARNERS[name][1]
+        for name in names
+        if name.startswith(ZERO_SHOT) or LEARNERS[name][0] is not None
+    }
 
 
 @dataclass
@@ -40,6 +57,7 @@ class HierarchySettings:
     study_dir: str
     out_dir: str
     report_dir: str
+    logs: str
     arena: str
     suite: str
     skill: str
@@ -57,6 +75,10 @@ class HierarchySettings:
     jobs: int
     stage_args: list[str] = field(default_factory=list)
     bootstrap: Bootstrap = field(default_factory=lambda: Bootstrap(4000, 0.9, 0))
+    tracking: str = "local"
+    experiment: str = "urf-hierarchy"
+    size: str = "full"
+    sizes: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def check(self) -> None:
         """Refuse an unknown arena, suite, skill, learner or rule, or bad sizes (one line).
@@ -89,6 +111,9 @@ class HierarchySettings:
             raise ValueError("validation >= 1 and eval.episodes >= 1 starts needed")
         if self.jobs < 1:
             raise ValueError("jobs must be >= 1")
+        if self.tracking not in known_options("tracking"):
+            known = ", ".join(known_options("tracking"))
+            raise ValueError(f"unknown tracking {self.tracking!r}: conf/tracking/ has {known}")
 
     def study_seed(self, seed: int) -> int:
         """The study seed whose options the learner of ``seed`` runs."""
@@ -99,8 +124,42 @@ class HierarchySettings:
         return Path(self.out_dir) / learner / f"seed{seed}"
 
 
+def size_overrides(path: Path, overrides: Sequence[str]) -> list[str]:
+    """``overrides`` with the keys of the chosen size (``size=``, else the file's) first.
+
+    A size is a named set of values on top of the file (``sizes.<size>``); the other
+    ``KEY=VALUE`` overrides win over it.
+
+    Raises:
+        ValueError: for a size the file does not name.
+
+    """
+    sizes = OmegaConf.load(path)
+    chosen = sizes.get("size", "full")
+    for item in overrides:
+        key, _, value = item.partition("=")
+        if key == "size":
+            chosen = value
+    table = OmegaConf.to_container(sizes.get("sizes", {}))
+    if chosen not in table:
+        raise ValueError(f"unknown size {chosen!r}: {path.name} has sizes {', '.join(table)}")
+    preset = OmegaConf.to_container(OmegaConf.create(table[chosen]))
+    dotted = [f"{k}={json.dumps(v)}" for k, v in _flatten(preset).items()]
+    return [*dotted, *overrides]
+
+
+def _flatten(node: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in node.items():
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
 def load_settings(
-    path: Path = CONF_DIR / "hierarchy.yaml", overrides: list[str] = ()
+    path: Path = CONF_DIR / "hierarchy.yaml", overrides: Sequence[str] = ()
 ) -> HierarchySettings:
-    """``conf/hierarchy.yaml`` with dotted ``KEY=VALUE`` overrides, typed and checked."""
-    return load_settings_file(HierarchySettings, path, overrides)
+    """``conf/hierarchy.yaml`` at its size, dotted ``KEY=VALUE`` overrides on top, checked."""
+    return load_settings_file(HierarchySettings, path, size_overrides(path, overrides))

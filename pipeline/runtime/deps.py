@@ -1,9 +1,10 @@
 """The code a stage runs, read off the import graph: what ``dvc.yaml`` lists as its deps.
 
-``python -m pipeline.runtime.deps`` rewrites the code deps of every stage of ``dvc.yaml``
-(the ``pipeline/...`` lines at the head of its ``deps``) from the import graph;
-``--check`` only says whether they are current (``tests/test_dvc_deps.py`` runs it). A
-stage's code is every module its entry point (``python -m pipeline.stages.<name>``) imports,
+``python -m pipeline.runtime.deps`` rewrites the code deps of every stage of the pipeline
+files (:data:`PIPELINES`: the study's ``dvc.yaml`` and the hierarchy's) (the
+``pipeline/...`` lines at the head of its ``deps``) from the import graph; ``--check`` only
+says whether they are current (``tests/test_dvc_deps.py`` runs it). A stage's code is every
+module its entry point (``python -m pipeline.stages.<name>``, or a package's ``__main__``) imports,
 transitively: imports inside functions too, the packages that hold them (their
 ``__init__`` runs first) and the modules that code names as strings (the agent registry's
 plugins). A package all of whose modules are needed is listed as its directory.
@@ -21,6 +22,9 @@ from pathlib import Path
 
 #: The repository: ``pipeline/`` and ``dvc.yaml`` are in it.
 REPO = Path(__file__).resolve().parents[2]
+#: The pipeline files, relative to :data:`REPO`: the study (``dvc repro``) and the
+#: hierarchy on top of it (``dvc repro hierarchy/dvc.yaml``; its stages run from the root).
+PIPELINES = ("dvc.yaml", "hierarchy/dvc.yaml")
 #: A module named in a string literal, e.g. ``"pipeline.agents.dqn.plugin"`` or
 #: ``"pipeline.agents.dqn.config:DQNConfig"`` (the registry's plugins).
 NAMED = re.compile(r"""["'](pipeline(?:\.\w+)+)(?::\w+)?["']""")
@@ -83,10 +87,13 @@ def closure(module: str, graph: dict[str, set[str]]) -> set[str]:
 def code_deps(module: str, root: Path = REPO) -> list[str]:
     """The paths a stage run as ``python -m <module>`` depends on, relative to ``root``.
 
-    A directory stands for a package whose every module is needed.
+    A directory stands for a package whose every module is needed; a package's entry
+    point is its ``__main__``.
     """
     graph = import_graph(root)
     files = module_files(root)
+    if f"{module}.__main__" in files:
+        module = f"{module}.__main__"
     needed = {files[m].relative_to(root).as_posix() for m in closure(module, graph)}
     dirs = sorted(
         {p.relative_to(root).as_posix() for p in (root / "pipeline").rglob("*") if p.is_dir()},
@@ -101,7 +108,7 @@ def code_deps(module: str, root: Path = REPO) -> list[str]:
 
 
 STAGE = re.compile(r"^  (\w+):")
-ENTRY = re.compile(r"python -m (pipeline\.stages\.\w+)")
+ENTRY = re.compile(r"python -m (pipeline(?:\.\w+)+)")
 CODE_DEP = re.compile(r"^      - pipeline/")
 
 
@@ -128,23 +135,24 @@ def rewrite(text: str, root: Path = REPO) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Rewrite (or ``--check``) the code deps of ``dvc.yaml``."""
+    """Rewrite (or ``--check``) the code deps of every pipeline file."""
     ap = argparse.ArgumentParser(prog="python -m pipeline.runtime.deps", description=__doc__)
     ap.add_argument("--check", action="store_true", help="only say whether they are current")
     args = ap.parse_args(argv)
-    path = REPO / "dvc.yaml"
-    text = path.read_text()
-    new = rewrite(text)
-    if args.check:
-        if new != text:
-            sys.exit(
-                "dvc.yaml: the code deps differ from the import graph: run python -m "
-                "pipeline.runtime.deps"
-            )
-        print("dvc.yaml: every stage's code deps match the import graph")
-        return
-    path.write_text(new)
-    print("dvc.yaml: code deps " + ("rewritten" if new != text else "already current"))
+    for name in PIPELINES:
+        path = REPO / name
+        text = path.read_text()
+        new = rewrite(text)
+        if args.check:
+            if new != text:
+                sys.exit(
+                    f"{name}: the code deps differ from the import graph: run python -m "
+                    "pipeline.runtime.deps"
+                )
+            print(f"{name}: every stage's code deps match the import graph")
+            continue
+        path.write_text(new)
+        print(f"{name}: code deps " + ("rewritten" if new != text else "already current"))
 
 
 if __name__ == "__main__":
