@@ -417,6 +417,32 @@ def test_metrics_and_plots_show_the_study(clone, first_repro, tmp_path):
         assert f"vegaEmbed('#{plot}'" in page
 
 
+@pytest.mark.skipif(
+    CHROMIUM is None and not os.environ.get("CI"),
+    reason="no chromium here (CI installs Debian's package: .ci/run)",
+)
+def test_the_learning_curves_page_draws_every_arena_and_seed_in_a_browser(
+    clone, first_repro, tmp_path
+):
+    """``dvc plots show``'s page, offline, in a real browser: one line per run, named."""
+    dvc(clone, "plots", "show", "-o", str(tmp_path / "plots"))
+    browser = Chromium(CHROMIUM, tmp_path / "profile")
+    drawn = {}
+    try:
+        browser.goto((tmp_path / "plots/index.html").as_uri())
+        for agent in AGENTS:
+            svg = f"document.querySelector('#learning_curves_{agent} svg')"
+            browser.wait_for(f"{svg} && {svg}.querySelectorAll('.role-legend-label text').length")
+            labels = f"{svg}.querySelectorAll('.role-legend-label text')"
+            lines = f"{svg}.querySelectorAll('.mark-line path').length"
+            drawn[agent] = browser.js(f"[Array.from({labels}, t => t.textContent), {lines}]")
+    finally:
+        browser.close()
+    for agent, (labels, lines) in drawn.items():  # every arena and seed, not seed 0 alone
+        assert sorted(labels) == sorted(f"{a}/{agent}-seed{s}" for a in ARENAS for s in SEEDS)
+        assert lines == len(ARENAS) * len(SEEDS)
+
+
 def test_the_factors_run_on_top_of_the_study_and_judge_under_the_calibrated_margins(
     clone, first_repro, tmp_path
 ):
