@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from pipeline.arena import core
 from pipeline.arena.episodes import make_arena_batch
 
 
@@ -98,3 +99,14 @@ def test_culling_changes_no_motion_and_no_reading(arena):
     assert len(culled) == len(full)
     assert all(np.array_equal(a, b) for a, b in zip(culled, full, strict=True))
     assert blocked > 0  # robots did run into obstacles
+
+
+@pytest.mark.parametrize("arena", ["wall_hole", "corridor"])
+def test_kept_overlap_answers_are_the_answers_asked_afresh(arena, monkeypatch):
+    """A robot at a world position it was checked at before gets the same answer: kept ones
+    (the obstacles never move) change no motion and no reading."""
+    kept, blocked = run_with_culling(arena, True)
+    monkeypatch.setattr(core, "MAX_KNOWN_OVERLAPS", -1)  # forget every answer at once
+    fresh, _ = run_with_culling(arena, True)
+    assert all(np.array_equal(a, b) for a, b in zip(kept, fresh, strict=True))
+    assert blocked > 0

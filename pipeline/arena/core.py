@@ -51,6 +51,8 @@ _IDENTITY = (0.0, 0.0, 0.0, 1.0)
 #: shapes and ray casts differ from the layout's geometry.
 CULL_PAD = 0.05
 CULL_MIN_ROBOTS = 32
+#: How many answers of the exact overlap check a client keeps before it starts afresh.
+MAX_KNOWN_OVERLAPS = 200_000
 
 
 def connect_direct() -> BulletClient:
@@ -156,6 +158,12 @@ class BatchedArena:
         for body in self.bodies:
             c.setCollisionFilterGroupMask(int(body), -1, ROBOT_GROUP, OBSTACLE_GROUP)
         self._copy_of_body = {int(b): k for k, b in enumerate(self.bodies)}
+        # each robot body's world (x, y), as _move_bodies puts it
+        self._at = {
+            int(b): (float(x), float(y))
+            for b, (x, y) in zip(self.bodies, self.offsets[:, :2], strict=True)
+        }
+        self._overlaps: dict[tuple[int, int, float, float], bool] = {}  # see _overlapping
         for _ in range(30):  # settle the broadphase so that ray tests run at full speed
             c.performCollisionDetection()
 
@@ -166,8 +174,10 @@ class BatchedArena:
         reset, cid, z = p.resetBasePositionAndOrientation, self._cid, self.z
         world = xy + self.offsets[idx]
         t0 = time.perf_counter()
+        at = self._at
         for body, (x, y) in zip(self.bodies[idx].tolist(), world.tolist(), strict=True):
             reset(body, (x, y, z), _IDENTITY, physicsClientId=cid)
+            at[body] = (x, y)
         self._spent("move", t0)
 
     def _overlapping(self, idx: np.ndarray) -> np.ndarray:
@@ -180,22 +190,36 @@ class BatchedArena:
         a robot was stuck at the corner of the hole in ``wall_hole``, a robot reset 2 m
         away, through the wall, still had a -2.2 m "penetration" of that corner.
         ``getClosestPoints`` computes each candidate pair afresh from the current poses,
-        and only its answer counts.
+        and only its answer counts. The obstacles never move, so its answer for a robot at
+        one world position is kept (``_overlaps``): a robot pushing against a wall asks the
+        same question every tick.
         """
-        cid, copy_of_body = self._cid, self._copy_of_body
+        cid, copy_of_body, closest = self._cid, self._copy_of_body, p.getClosestPoints
+        known, at = self._overlaps, self._at
+        if len(known) > MAX_KNOWN_OVERLAPS:
+            known.clear()
         t0 = time.perf_counter()
         p.performCollisionDetection(physicsClientId=cid)
         contacts = p.getContactPoints(physicsClientId=cid)
         candidates = {(c[1], c[2]) for c in contacts if c[8] < 0.0}  # distance < 0: penetration
-        hit = np.zeros(self.copies, dtype=bool)
-        for a, b in candidates:
-            for robot, other in ((a, b), (b, a)):
-                k = copy_of_body.get(robot)
-                if k is not None and not hit[k]:
-                    now = p.getClosestPoints(robot, other, 0.0, physicsClientId=cid)
-                    hit[k] = any(c[8] < 0.0 for c in now)
+        hit: set[int] = set()
+        for a, b in candidates:  # a robot and an obstacle (robots only meet obstacles)
+            k = copy_of_body.get(a)
+            robot, other = (a, b) if k is not None else (b, a)
+            k = k if k is not None else copy_of_body.get(b)
+            if k is None or k in hit:
+                continue
+            key = (robot, other, *at[robot])
+            overlaps = known.get(key)
+            if overlaps is None:
+                now = closest(robot, other, 0.0, physicsClientId=cid)
+                overlaps = known[key] = any(c[8] < 0.0 for c in now)
+            if overlaps:
+                hit.add(k)
+        mask = np.zeros(self.copies, dtype=bool)
+        mask[list(hit)] = True
         self._spent("collision", t0)
-        return hit[idx]
+        return mask[idx]
 
     def overlapping(self, idx: np.ndarray, pose: np.ndarray) -> np.ndarray:
         """Which of the candidate poses (n, 3) for copies ``idx`` would overlap an obstacle.
