@@ -2,33 +2,49 @@
 
 import re
 
+import pytest
 import yaml
 
-from pipeline.runtime.deps import REPO, closure, code_deps, import_graph, module_files, rewrite
+from pipeline.runtime.deps import (
+    PIPELINES,
+    REPO,
+    closure,
+    code_deps,
+    import_graph,
+    module_files,
+    rewrite,
+)
 
 
-def stage_entries() -> dict[str, str]:
-    """dvc.yaml's stages and the module each one runs (``python -m <module>``)."""
-    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
-    return {
-        name: re.search(r"python -m (pipeline\.stages\.\w+)", stage["cmd"]).group(1)
-        for name, stage in stages.items()
-    }
+def stages_of(pipeline: str) -> dict[str, dict]:
+    return yaml.safe_load((REPO / pipeline).read_text())["stages"]
+
+
+def stage_entries(pipeline: str) -> dict[str, str]:
+    """A pipeline file's stages and the module each one runs (``python -m <module>``; a
+    package: its ``__main__``)."""
+    files, entries = module_files(), {}
+    for name, stage in stages_of(pipeline).items():
+        module = re.search(r"python -m (pipeline(?:\.\w+)+)", stage["cmd"]).group(1)
+        entries[name] = f"{module}.__main__" if f"{module}.__main__" in files else module
+    return entries
 
 
 def covered(path: str, deps: list[str]) -> bool:
     return any(path == d or path.startswith(d + "/") for d in deps)
 
 
-def test_dvc_yaml_lists_the_code_deps_the_import_graph_gives():
-    text = (REPO / "dvc.yaml").read_text()
+@pytest.mark.parametrize("pipeline", PIPELINES)
+def test_each_pipeline_lists_the_code_deps_the_import_graph_gives(pipeline):
+    text = (REPO / pipeline).read_text()
     assert rewrite(text) == text, "run: python -m pipeline.runtime.deps"
 
 
-def test_every_module_a_stage_imports_is_covered_by_its_deps():
-    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+@pytest.mark.parametrize("pipeline", PIPELINES)
+def test_every_module_a_stage_imports_is_covered_by_its_deps(pipeline):
+    stages = stages_of(pipeline)
     graph, files = import_graph(), module_files()
-    for name, module in stage_entries().items():
+    for name, module in stage_entries(pipeline).items():
         deps = [d for d in stages[name]["deps"] if d.startswith("pipeline")]
         needed = {files[m].relative_to(REPO).as_posix() for m in closure(module, graph)}
         missing = sorted(p for p in needed if not covered(p, deps))
