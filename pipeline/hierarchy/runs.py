@@ -35,6 +35,8 @@ from pipeline.hierarchy.settings import LEARNERS, ZERO_SHOT, HierarchySettings
 
 log = logging.getLogger(__name__)
 MODULE = "pipeline.hierarchy"
+#: The learner whose runs take longest (jobs start in this order, so none runs alone last).
+LONGEST = "flat_dqn"
 #: What a flat learner's run is: the study's train stage.
 TRAIN_STAGE = "pipeline.stages.train"
 #: The greedy success column of ``learning_curve.csv``: the train stage's, in every run.
@@ -164,10 +166,12 @@ def plan(s: HierarchySettings, forwarded: Sequence[str], names: Sequence[str]) -
     """The jobs of ``names``: every seed's run, then its score on the held-out suite.
 
     ``names``: learners of :data:`~pipeline.hierarchy.settings.LEARNERS`, or :data:`ZERO_SHOT`
-    (every pi_M of the study on the default layout, one job each).
+    (every pi_M of the study on the default layout, one job each); the :data:`LONGEST`
+    learner's jobs come first.
     """
     learn, score = [], []
-    for learner in (n for n in names if n != ZERO_SHOT):
+    longest_first = sorted((n for n in names if n != ZERO_SHOT), key=lambda n: n != LONGEST)
+    for learner in longest_first:
         for seed in s.seeds:
             out = s.run_dir(learner, seed)
             if LEARNERS[learner][0] is None:
