@@ -20,8 +20,8 @@ seeds: [0, 1, 2, 3, 4]        # the learners' seeds; every measure is paired by 
 # flat_*: the train stage from scratch; options_intra (not run by default): intra-option
 # updates (docs/hierarchy.md: they do worse). hierarchy/dvc.yaml runs these four.
 learners: [options, options_pi_m, flat_qlearning, flat_dqn]
-budget: 150000                # environment steps per run (robot-steps over all K copies)
-eval_every: 25000             # a learning-curve point: greedy success on the seed's validation starts ...
+budget: 500000                # environment steps per run (robot-steps over all K copies)
+eval_every: 50000             # a learning-curve point: greedy success on the seed's validation starts ...
 validation: 40                # ... this many, the first draw of the seed (every learner selects on them)
 threshold: 0.9                # steps to this greedy success (a run that never gets there: budget)
 eval: {seed: 12345, episodes: 100}   # the default layout's final evaluation starts (the train stage's seed)
