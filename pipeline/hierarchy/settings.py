@@ -134,17 +134,16 @@ def size_overrides(path: Path, overrides: Sequence[str]) -> list[str]:
         ValueError: for a size the file does not name.
 
     """
-    sizes = OmegaConf.load(path)
-    chosen = sizes.get("size", "full")
+    file = OmegaConf.to_container(OmegaConf.load(path))
+    chosen = file.get("size", "full")
     for item in overrides:
         key, _, value = item.partition("=")
         if key == "size":
             chosen = value
-    table = OmegaConf.to_container(sizes.get("sizes", {}))
+    table = file.get("sizes") or {}
     if chosen not in table:
         raise ValueError(f"unknown size {chosen!r}: {path.name} has sizes {', '.join(table)}")
-    preset = OmegaConf.to_container(OmegaConf.create(table[chosen]))
-    dotted = [f"{k}={json.dumps(v)}" for k, v in _flatten(preset).items()]
+    dotted = [f"{k}={json.dumps(v)}" for k, v in _flatten(table[chosen] or {}).items()]
     return [*dotted, *overrides]
 
 
