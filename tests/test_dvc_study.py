@@ -439,7 +439,8 @@ def test_the_learning_curves_page_draws_every_arena_and_seed_in_a_browser(
     finally:
         browser.close()
     for agent, (labels, lines) in drawn.items():  # every arena and seed, not seed 0 alone
-        assert sorted(labels) == sorted(f"{a}/{agent}-seed{s}" for a in ARENAS for s in SEEDS)
+        runs = sorted(label for label in labels if label != "workspace")  # the revision's
+        assert runs == sorted(f"{a}/{agent}-seed{s}" for a in ARENAS for s in SEEDS)
         assert lines == len(ARENAS) * len(SEEDS)
 
 

@@ -65,10 +65,11 @@ def test_stage_configs_read_the_study_paths_and_write_outside_them():
 def dvc_stages():
     from dvc.repo import Repo
 
-    with Repo(str(REPO)) as repo:
+    with Repo(str(REPO)) as repo:  # the study's stages (hierarchy/dvc.yaml has its own)
         return {
             stage.name: (stage.cmd, [str(o.def_path) for o in stage.outs])
             for stage in repo.index.stages
+            if Path(stage.path) == REPO / "dvc.yaml"
         }
 
 
